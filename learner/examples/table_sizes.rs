@@ -1,7 +1,7 @@
 //! Sizes in bytes of the default robot's gait table (issue 10, part 3): the nominal table the
 //! learner writes (10 joints: start, stride and stop segments at `gait.table_samples_per_step`
 //! samples per step), and the same segments for 23 joints (RE's full servo count: 13 more
-//! columns and descriptors), at the default 80 and at the paper's 20 samples per step. `cargo run --release -p learner --example table_sizes`.
+//! columns and descriptors), at the default 240, the former 80 and the paper's 20 samples per step. `cargo run --release -p learner --example table_sizes`.
 
 use learner::model::BipedModel;
 use learner::table::{gait_table_bytes, Origin};
@@ -22,7 +22,7 @@ fn widen<'a>(seg: &Segment<'_>, joints: usize, extra: usize) -> Segment<'a> {
 }
 
 fn main() {
-    for m in [20, 80] {
+    for m in [20, 80, 240] {
         let mut d = learner::model::RobotDescription::default_re();
         d.gait.table_samples_per_step = m;
         println!("gait.table_samples_per_step = {m}:");

@@ -23,12 +23,14 @@
 //! instant where it binds: GC1 (swing foot above the floor, at most D_h high, feet in contact
 //! at their planned places), GC2 (joint limits), torque ≤ stall torque, VC (joint speed), ZC
 //! (ZMP inside the support polygon), vertical reaction > 0, friction cone. They are checked on
-//! a grid of [`Evaluator::checks_per_sample`] = `2 c` points per table interval (`u = i / 2c`,
-//! `c = ⌈Δt / CHECK_SPACING⌉`): at the even points (every table sample, and more when samples
-//! are further apart than [`CHECK_SPACING`], the player's default 10 ms tick) the full dynamics
-//! and every constraint; at the odd points, always between them, the kinematic constraints
-//! (GC1, GC2, VC), from forward kinematics alone. Joint limits also at every stored sample of
-//! both steps. Violation = Σ max(0, −margin) / scale.
+//! the constraint grid ([`ConstraintGrid`]), whose full-dynamics points are at most
+//! [`CHECK_SPACING`] (the player's default 10 ms tick) apart: every `d`-th table sample when
+//! samples are closer than that (`d` the largest divisor of the pose spacing `M / N_s` with
+//! `d Δt ≤ 10 ms`, so the paper's poses are grid points), or `c = ⌈Δt / 10 ms⌉` points per
+//! interval when they are further apart. There the full dynamics and every constraint; halfway
+//! between consecutive full points the kinematic constraints (GC1, GC2, VC), from forward
+//! kinematics alone. Joint limits also at every stored sample of both steps. Violation =
+//! Σ max(0, −margin) / scale.
 #![deny(clippy::float_cmp)]
 
 use nalgebra::{Vector2, Vector3};
@@ -230,13 +232,85 @@ pub struct Binding {
     pub t: f64,
 }
 
+/// One point of the constraint grid: an instant of the first step on the played curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridPoint {
+    /// The table interval `[k, k + 1]` the instant lies in.
+    pub k: usize,
+    /// Its parameter `u ∈ [0, 1)` in that interval.
+    pub u: f64,
+    /// Full dynamics and every constraint (true), or the kinematic constraints only.
+    pub full: bool,
+}
+
+/// The instants of the first step at which the evaluator checks its constraints (module docs):
+/// full-dynamics points at most [`CHECK_SPACING`] apart, each of the paper's `N_s` poses among
+/// them, and a kinematic point halfway between consecutive full points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintGrid {
+    points: Vec<GridPoint>,
+}
+
+impl ConstraintGrid {
+    /// The grid of `layout` (time order).
+    pub fn new(layout: &GaitLayout) -> Self {
+        let dt = layout.dt();
+        let m = layout.samples_per_step;
+        let mut points = Vec::new();
+        if dt > CHECK_SPACING * (1.0 + 1e-9) {
+            // Samples further apart than a tick: 2c points per interval, every other one full.
+            let c = 2 * ((dt / CHECK_SPACING - 1e-9).ceil() as usize).max(1);
+            for k in 0..m {
+                for i in 0..c {
+                    let (u, full) = (i as f64 / c as f64, i % 2 == 0);
+                    points.push(GridPoint { k, u, full });
+                }
+            }
+        } else {
+            // Every d-th sample, d dividing the pose spacing, at most a tick apart.
+            let spacing = layout.pose_spacing().max(1);
+            let d = (1..=spacing)
+                .filter(|d| spacing % d == 0 && *d as f64 * dt <= CHECK_SPACING * (1.0 + 1e-9))
+                .max()
+                .unwrap_or(1);
+            for k in (0..m).step_by(d) {
+                points.push(GridPoint {
+                    k,
+                    u: 0.0,
+                    full: true,
+                });
+                // Halfway to the next full point: a sample (d even) or a segment's middle.
+                let (k_mid, u) = (k + d / 2, if d % 2 == 0 { 0.0 } else { 0.5 });
+                points.push(GridPoint {
+                    k: k_mid,
+                    u,
+                    full: false,
+                });
+            }
+        }
+        Self { points }
+    }
+
+    /// The grid's points, in time order.
+    pub fn points(&self) -> &[GridPoint] {
+        &self.points
+    }
+
+    /// Full-dynamics points of the grid.
+    pub fn full_points(&self) -> usize {
+        self.points.iter().filter(|p| p.full).count()
+    }
+}
+
 /// The evaluator: model, origin trajectory, precomputed bases and the workspace.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
     model: BipedModel,
     layout: GaitLayout,
     basis: OffsetBasis,
-    checks: Vec<PlayedBasis>,
+    grid: ConstraintGrid,
+    /// The played-curve basis of each grid point (parallel to `grid.points()`).
+    grid_bases: Vec<PlayedBasis>,
     origin: Vec<[f64; N_JOINTS]>,
     scales: [f64; 9],
     data: BipedData,
@@ -260,10 +334,8 @@ impl Evaluator {
         let n = layout.stride_samples();
         assert_eq!(origin.len(), n, "origin must have {n} samples");
         let basis = OffsetBasis::new(&layout);
-        let c = 2 * ((layout.dt() / CHECK_SPACING - 1e-9).ceil() as usize).max(1);
-        let checks = (0..c)
-            .map(|i| PlayedBasis::at(i as f64 / c as f64))
-            .collect();
+        let grid = ConstraintGrid::new(&layout);
+        let grid_bases = grid.points.iter().map(|p| PlayedBasis::at(p.u)).collect();
         let data = BipedData::new(&model);
         let scales = scales(&model);
         let samples = vec![
@@ -281,7 +353,8 @@ impl Evaluator {
             model,
             layout,
             basis,
-            checks,
+            grid,
+            grid_bases,
             origin,
             scales,
             data,
@@ -319,10 +392,9 @@ impl Evaluator {
         &self.table
     }
 
-    /// Constraint-grid points per table interval (`u = i / c`, `i = 0 .. c`; even `i`: full
-    /// dynamics, odd `i`: kinematic constraints only).
-    pub fn checks_per_sample(&self) -> usize {
-        self.checks.len()
+    /// The constraint grid (module docs).
+    pub fn grid(&self) -> &ConstraintGrid {
+        &self.grid
     }
 
     /// Per-pose results of the last evaluation (the first step's N_s poses of the paper).
@@ -587,7 +659,6 @@ impl Evaluator {
         let dt = self.layout.dt();
         let m = self.layout.samples_per_step;
         let spacing = self.layout.pose_spacing();
-        let c = self.checks.len();
         let mut upsilon = 0.0;
         let mut margins = Margins::unbounded();
         let mut binding = [0.0; 9];
@@ -604,52 +675,51 @@ impl Evaluator {
                 }
             }
         }
-        for k in 0..m {
-            for (i, basis) in self.checks.iter().enumerate() {
-                let st = played_state(&self.table, k, basis, dt);
-                let k_step = k as f64 + i as f64 / c as f64;
-                let stance = self.layout.stance(k);
-                // Even points: the full dynamics (every constraint); odd points, between them:
-                // the kinematic constraints only.
-                let b = if i % 2 == 0 {
-                    let r = Self::instant_with::<false>(
-                        &self.model,
-                        &self.layout,
-                        &mut self.data,
-                        &st.q,
-                        &st.qd,
-                        &st.qdd,
-                        k_step,
-                        stance,
-                    );
-                    if i == 0 && k % spacing == 0 {
-                        upsilon += BETA_F * r.f / n_f + BETA_G * r.g / n_g;
-                        self.samples[k / spacing] = r;
-                    }
-                    r.margins
-                } else {
-                    let (model, layout) = (&self.model, &self.layout);
-                    Self::kinematic_instant(
-                        model,
-                        layout,
-                        &mut self.data,
-                        &st.q,
-                        &st.qd,
-                        k_step,
-                        stance,
-                    )
-                };
-                let (a, b) = (margins.values(), b.values());
-                let mut v = a;
-                for n in 0..9 {
-                    // NaN (a failed instant) always binds.
-                    if below(b[n], a[n]) && !a[n].is_nan() {
-                        v[n] = b[n];
-                        binding[n] = k_step * dt;
-                    }
+        for (p, basis) in self.grid.points.iter().zip(&self.grid_bases) {
+            let k = p.k;
+            let st = played_state(&self.table, k, basis, dt);
+            let k_step = k as f64 + p.u;
+            let stance = self.layout.stance(k);
+            // Full points: the dynamics (every constraint); the points between them: the
+            // kinematic constraints only.
+            let b = if p.full {
+                let r = Self::instant_with::<false>(
+                    &self.model,
+                    &self.layout,
+                    &mut self.data,
+                    &st.q,
+                    &st.qd,
+                    &st.qdd,
+                    k_step,
+                    stance,
+                );
+                if p.u <= 0.0 && k % spacing == 0 && k < m {
+                    upsilon += BETA_F * r.f / n_f + BETA_G * r.g / n_g;
+                    self.samples[k / spacing] = r;
                 }
-                margins = Margins::from_values(v);
+                r.margins
+            } else {
+                let (model, layout) = (&self.model, &self.layout);
+                Self::kinematic_instant(
+                    model,
+                    layout,
+                    &mut self.data,
+                    &st.q,
+                    &st.qd,
+                    k_step,
+                    stance,
+                )
+            };
+            let (a, b) = (margins.values(), b.values());
+            let mut v = a;
+            for n in 0..9 {
+                // NaN (a failed instant) always binds.
+                if below(b[n], a[n]) && !a[n].is_nan() {
+                    v[n] = b[n];
+                    binding[n] = k_step * dt;
+                }
             }
+            margins = Margins::from_values(v);
         }
         self.margins = margins;
         self.binding = binding;

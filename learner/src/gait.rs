@@ -343,19 +343,20 @@ mod tests {
 
     #[test]
     fn layout_follows_the_paper() {
-        // The paper's 20 poses per step on a table of 80 samples per step: pose i is sample 4 i.
+        // The paper's 20 poses per step on a table of 240 samples per step: pose i is sample
+        // 12 i (key poses 1, 16, 18 of the paper at samples 0, 180, 204).
         let l = layout();
-        assert_eq!((l.poses_per_step, l.samples_per_step), (20, 80));
-        assert_eq!(l.pose_spacing(), 4);
-        assert_eq!(l.key_poses, vec![0, 60, 68]);
-        assert_eq!(l.heel_strike, 60);
-        assert_eq!(l.stride_samples(), 160);
+        assert_eq!((l.poses_per_step, l.samples_per_step), (20, 240));
+        assert_eq!(l.pose_spacing(), 12);
+        assert_eq!(l.key_poses, vec![0, 180, 204]);
+        assert_eq!(l.heel_strike, 180);
+        assert_eq!(l.stride_samples(), 480);
         assert_eq!(l.phase(0), Phase::Single(Side::Left));
-        assert_eq!(l.phase(59), Phase::Single(Side::Left));
-        assert_eq!(l.phase(60), Phase::Double(Side::Left));
-        assert_eq!(l.phase(80), Phase::Single(Side::Right));
-        assert_eq!(l.phase(159), Phase::Double(Side::Right));
-        assert!((l.dt() - 0.01).abs() < 1e-15);
+        assert_eq!(l.phase(179), Phase::Single(Side::Left));
+        assert_eq!(l.phase(180), Phase::Double(Side::Left));
+        assert_eq!(l.phase(240), Phase::Single(Side::Right));
+        assert_eq!(l.phase(479), Phase::Double(Side::Right));
+        assert!((l.dt() - 0.8 / 240.0).abs() < 1e-15);
     }
 
     #[test]
@@ -365,7 +366,7 @@ mod tests {
         let b = OffsetBasis::new(&l);
         let (n, ms) = (l.stride_samples(), l.samples_per_step);
         let origin: Vec<[f64; N_JOINTS]> = (0..n)
-            .map(|k| core::array::from_fn(|j| 0.01 * (k * j) as f64))
+            .map(|k| core::array::from_fn(|j| 0.001 * (k * j) as f64))
             .collect();
         let mut t = vec![[0.0; N_JOINTS]; n];
         stride_table(&m, &b, &origin, &[0.0; 30], &mut t);

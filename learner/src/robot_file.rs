@@ -149,7 +149,7 @@ pub struct GaitSettings {
 
 /// The default of [`GaitSettings::table_samples_per_step`], chosen by measurement
 /// (docs/evaluator.md, "Table density").
-pub const DEFAULT_TABLE_SAMPLES_PER_STEP: usize = 80;
+pub const DEFAULT_TABLE_SAMPLES_PER_STEP: usize = 240;
 
 fn default_table_samples_per_step() -> usize {
     DEFAULT_TABLE_SAMPLES_PER_STEP
@@ -693,7 +693,7 @@ mod tests {
             longest,
             longest + dt,
             shortest - 0.01 * dt,
-            3.0,
+            4.0,
             1e300,
             100.0,
             1e3,

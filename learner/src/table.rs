@@ -226,25 +226,27 @@ mod tests {
         assert_eq!(t.joints[3].name, "l_ankle_pitch");
         assert_eq!(t.joints[3].servo_id, 4);
         assert_eq!(t.joints[7].direction, shared::Direction::Negative);
-        // 80 table samples per step (the paper's 20 poses, every fourth sample).
-        assert_eq!(t.stride.sample_count(), 160);
+        // 240 table samples per step (the paper's 20 poses, every twelfth sample).
+        assert_eq!(t.stride.sample_count(), 480);
         assert_eq!(t.stride.duration_us, 1_600_000);
-        assert_eq!(&t.key_poses[..], &[0, 60, 68, 80, 140, 148]);
+        assert_eq!(&t.key_poses[..], &[0, 180, 204, 240, 420, 444]);
         assert_eq!(t.provenance.seed, 7);
         let ev = w.evaluator();
         assert!((t.provenance.upsilon - ev.upsilon()).abs() < 1e-12);
-        for k in 0..160 {
+        for k in 0..480 {
             for j in 0..10 {
                 assert_eq!(f64::from(t.stride.samples.get(k, j)), ev.table()[k][j]);
             }
         }
         let start = t.start.unwrap();
         let stop = t.stop.unwrap();
-        // 1.2 s at 10 ms; the stop segment repeats its last sample (zero final velocity).
-        assert_eq!(start.sample_count(), 120);
-        assert_eq!(stop.sample_count(), 121);
+        // 1.2 s at 10/3 ms; the stop segment repeats its last sample (zero final velocity).
+        assert_eq!(start.sample_count(), 360);
+        assert_eq!(start.duration_us, 1_200_000);
+        assert_eq!(stop.sample_count(), 361);
+        assert_eq!(stop.duration_us, 1_203_333);
         for j in 0..10 {
-            assert_eq!(stop.samples.get(119, j), stop.samples.get(120, j));
+            assert_eq!(stop.samples.get(359, j), stop.samples.get(360, j));
         }
     }
 

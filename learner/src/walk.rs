@@ -454,16 +454,16 @@ mod tests {
         let table = shared::decode(&bytes).unwrap();
         let model = BipedModel::default_re();
         let r = walk_report(&model, &table, 2, 0.5, 100.0).unwrap();
-        // Start + 2 strides + stop + 0.5 s standing at 100 Hz, both ends included (the default
-        // robot: 1.2 s + 2 × 1.6 s + 1.21 s + 0.5 s = 6.11 s, 612 rows).
+        // Start + 2 strides + stop + 0.5 s standing at 100 Hz, from t = 0 to the last 10 ms
+        // instant of the walk (the default robot: 1.2 s + 2 × 1.6 s + 1.203333 s + 0.5 s =
+        // 6.103333 s, 611 rows, the last at 6.10 s).
         let us = |s: Option<shared::Segment<'_>>| s.map_or(0, |s| u64::from(s.duration_us));
         let end_us = us(table.start) + 2 * u64::from(table.stride.duration_us) + us(table.stop);
         let total_us = end_us + 500_000;
-        assert_eq!(total_us % 10_000, 0);
         let rows = (total_us / 10_000) as usize + 1;
         assert_eq!(r.rows.len(), rows);
         let t = r.column("t").unwrap();
-        assert!((r.rows[rows - 1][t] - total_us as f64 * 1e-6).abs() < 1e-9);
+        assert!((r.rows[rows - 1][t] - (rows - 1) as f64 * 0.01).abs() < 1e-9);
         // The first row is start sample 0, the row at 1.2 s the stride's sample 0.
         let first = r.column(crate::model::JOINT_NAMES[0]).unwrap();
         let start = table.start.unwrap();
@@ -478,7 +478,7 @@ mod tests {
         let dq = r
             .column(&format!("dq_{}", crate::model::JOINT_NAMES[0]))
             .unwrap();
-        let standing = (end_us / 10_000) as usize;
+        let standing = end_us.div_ceil(10_000) as usize;
         for row in &r.rows[standing..] {
             for jj in 0..N_JOINTS {
                 assert!((row[first + jj] - f64::from(stop.samples.get(last, jj))).abs() < 1e-12);

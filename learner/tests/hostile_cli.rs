@@ -71,11 +71,11 @@ fn hostile_inputs_are_named_errors_with_the_contracts_exit_code() {
     let g = learner::robot_file::RobotDescription::default_re().gait;
     let longest = (MAX_SAMPLES as f64 - 0.5) * g.step_period / g.table_samples_per_step as f64;
     let samples_named = format!("{MAX_SAMPLES} samples");
-    let (ssd_huge, ssd_1e3, ssd_100, ssd_3, ssd_bound) = (
+    let (ssd_huge, ssd_1e3, ssd_100, ssd_4, ssd_bound) = (
         ssd("1e300"),
         ssd("1e3"),
         ssd("100"),
-        ssd("3"),
+        ssd("4"),
         ssd(&longest.to_string()),
     );
     let offset = robot(
@@ -140,7 +140,7 @@ fn hostile_inputs_are_named_errors_with_the_contracts_exit_code() {
         (vec!["learn", "--robot", &ssd_huge], 2, "gait.start_stop_duration"),
         (vec!["learn", "--robot", &ssd_1e3], 2, "gait.start_stop_duration"),
         (vec!["learn", "--robot", &ssd_100], 2, "gait.start_stop_duration"),
-        (vec!["learn", "--robot", &ssd_3], 2, "gait.start_stop_duration"),
+        (vec!["learn", "--robot", &ssd_4], 2, "gait.start_stop_duration"),
         // An endless config file is read no further than its bound.
         (vec!["learn", "--config", "/dev/zero"], 2, "/dev/zero"),
         (vec!["learn", "--robot", &ssd_bound], 2, &samples_named),

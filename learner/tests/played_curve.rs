@@ -87,7 +87,7 @@ fn mm(p: &PhaseFigures) -> String {
 #[test]
 #[ignore = "a measurement; prints the table-density figures"]
 fn table_density_sweep() {
-    for m in [20, 40, 60, 80, 100, 120] {
+    for m in [20, 40, 80, 120, 160, 200, 240] {
         let (single, double, _) = nominal_at(m);
         println!("{m:>3} samples/step: single support: {}", mm(&single));
         println!("{m:>3} samples/step: double support: {}", mm(&double));
@@ -95,12 +95,13 @@ fn table_density_sweep() {
 }
 
 #[test]
-fn the_default_table_keeps_the_played_zmp_inside_the_feet_and_halves_the_deviation() {
-    // docs/evaluator.md, "Table density": at the default density the played ZMP stays at least
-    // 20 mm inside the support polygon in single and double support. Catmull–Rom's second
-    // derivative is off by ±h·q⃛ at the ends of every interval (its third difference is three
-    // times the true jerk), so the ZMP's deviation from the smooth plan shrinks about like the
-    // sample spacing h: four times the paper's 20 samples must at least halve it.
+fn the_default_table_keeps_the_played_zmp_within_3_mm_of_the_plan_and_inside_the_feet() {
+    // docs/evaluator.md, "Table density" (issue 10): at the default density the played ZMP of
+    // the nominal gait, at 1 kHz, stays within 3 mm of the smooth plan's multibody ZMP and at
+    // least 20 mm inside the support polygon in single and double support. Catmull–Rom's
+    // second derivative is off by ±h·q⃛ at the ends of every interval (its third difference is
+    // three times the true jerk), so the deviation shrinks about like the sample spacing h:
+    // against the paper's 20 samples it must also fall at least by half.
     let m = BipedModel::default_re()
         .description
         .gait
@@ -115,6 +116,7 @@ fn the_default_table_keeps_the_played_zmp_inside_the_feet_and_halves_the_deviati
     for (p, p20) in [(single, single_20), (double, double_20)] {
         assert!(p.count > 100);
         assert!(p.margin > 0.020, "{p:?}");
+        assert!(p.worst_deviation < 0.003, "{p:?}");
         assert!(
             p.worst_deviation < 0.5 * p20.worst_deviation,
             "{p:?} vs {p20:?}"

@@ -27,6 +27,37 @@ impl Phase {
         }
     }
 
+    /// The same instant in the next segment, for a phase that has run past sample `end` of a
+    /// segment of `n_from` samples (`unit_from` units each): the time past `end` — whole samples
+    /// and remainder, since one tick may cross several samples when samples are closer than a
+    /// tick — rescaled to a segment of `n_to` samples, `unit_to` units each. Units are µs × 1000
+    /// × samples / duration, so one unit of the first segment is `n_to / n_from` of the second.
+    /// A crossing beyond `max_k` (a tick longer than the whole next segment) stops at `max_k`.
+    #[inline]
+    pub(crate) fn carried(
+        self,
+        end: usize,
+        unit_from: u64,
+        n_from: usize,
+        n_to: usize,
+        unit_to: u64,
+        max_k: usize,
+    ) -> Phase {
+        let whole = u64::try_from(self.k.saturating_sub(end)).unwrap_or(u64::MAX);
+        let past = whole.saturating_mul(unit_from).saturating_add(self.r);
+        let scaled = past.saturating_mul(n_to as u64) / n_from.max(1) as u64;
+        let unit_to = unit_to.max(1);
+        let k = usize::try_from(scaled / unit_to).unwrap_or(usize::MAX);
+        if k > max_k {
+            Phase { k: max_k, r: 0 }
+        } else {
+            Phase {
+                k,
+                r: scaled % unit_to,
+            }
+        }
+    }
+
     /// `r / unit` in [0, 1): the Catmull–Rom parameter `u` of (6).
     ///
     /// In `f32` from `u32`s: a `u64 → f32` conversion is a software routine on the Cortex-M4F

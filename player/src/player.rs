@@ -538,21 +538,15 @@ impl<'t, const N: usize> Player<'t, N> {
                 // Advance in stride-sample-free units of the start segment.
                 self.phase.advance(self.inc(n), unit);
                 if self.phase.k >= n {
-                    // Carry the remainder into the stride (rescaled to its units) so timing
-                    // stays continuous.
-                    // In u64: r < unit ≤ 2^42 and the stride has at most MAX_SAMPLES (64)
-                    // samples, so the product stays below 2^48 and the saturation never binds;
-                    // a u128 division is a long software routine on a 32-bit core.
-                    let over = self
-                        .phase
-                        .r
-                        .saturating_mul(self.stride.sample_count() as u64)
-                        / n.max(1) as u64;
-                    let unit_s = Self::unit(&self.stride);
-                    self.phase = Phase {
-                        k: 0,
-                        r: over.min(unit_s.saturating_sub(1)),
-                    };
+                    // Carry the time past the start's end into the stride (rescaled to its
+                    // units) so timing stays continuous, whole samples included: a tick longer
+                    // than a sample interval crosses several. In u64: the remainder is below
+                    // unit ≤ 2^42 and a segment has at most MAX_SAMPLES (1024) samples; the
+                    // saturations never bind for a tick shorter than the stride.
+                    let n_s = self.stride.sample_count().max(1);
+                    self.phase =
+                        self.phase
+                            .carried(n, unit, n, n_s, Self::unit(&self.stride), n_s - 1);
                     self.state = self.enter_stride();
                 }
             }
@@ -578,13 +572,14 @@ impl<'t, const N: usize> Player<'t, N> {
                     if self.state == State::FinishingStep && self.stride_index >= last {
                         // The last stride's closing sample 0 is the stop segment's time 0:
                         // carry the remainder into its units (as from the start segment).
+                        // Past the stop's last sample (k = m) is standing.
                         let m = self.stop.map_or(1, |s| s.sample_count());
                         let unit_p = self.stop.map_or(1, |s| Self::unit(&s));
-                        let over = self.phase.r.saturating_mul(m as u64) / n as u64;
-                        self.phase = Phase {
-                            k: 0,
-                            r: over.min(unit_p.saturating_sub(1)),
-                        };
+                        let end = n.saturating_mul(wraps as usize);
+                        self.phase = self.phase.carried(end, unit, n, m, unit_p, m);
+                        if self.phase.k >= m {
+                            self.phase = Phase { k: m, r: 0 };
+                        }
                         self.holding = false;
                         self.state = State::StopSegment;
                         return;

@@ -4,7 +4,7 @@
 /// Most joints a table may describe (RE has 23 servos; 32 leaves room).
 pub const MAX_JOINTS: usize = 32;
 /// Most samples in one segment (the stride, or a start or stop segment).
-pub const MAX_SAMPLES: usize = 256;
+pub const MAX_SAMPLES: usize = 1024;
 /// Fewest samples of the periodic stride (Catmull–Rom needs a ring of at least three).
 pub const MIN_STRIDE_SAMPLES: usize = 3;
 /// Most key-pose indices a table records.

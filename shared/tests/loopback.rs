@@ -273,8 +273,8 @@ fn trailing_bytes_are_rejected() {
     );
 }
 
-/// Sizes quoted in FORMAT.md: the learner's default table (80 samples per step: a 160-sample
-/// stride, a 120-sample start and a 121-sample stop segment) for the 10-joint model and for all
+/// Sizes quoted in FORMAT.md: the learner's default table (240 samples per step: a 480-sample
+/// stride, a 360-sample start and a 361-sample stop segment) for the 10-joint model and for all
 /// 23 servos of RE, with realistic names.
 #[test]
 fn table_sizes_for_the_default_and_the_full_robot() {
@@ -309,9 +309,9 @@ fn table_sizes_for_the_default_and_the_full_robot() {
         assert!(n <= MAX_TABLE_LEN);
         n
     };
-    let samples = 160 + 120 + 121;
-    let default_robot = size(10, 160, 120, 121);
-    let full_robot = size(23, 160, 120, 121);
+    let samples = 480 + 360 + 361;
+    let default_robot = size(10, 480, 360, 361);
+    let full_robot = size(23, 480, 360, 361);
     println!(
         "table bytes ({samples} samples): 10 joints = {default_robot}, 23 joints = {full_robot}"
     );

@@ -22,30 +22,68 @@ const TICK_US: u32 = 10_000;
 const ODD_TICK_US: u32 = 7_000;
 const STRIDES: u32 = 3;
 
-/// The learned table's bytes (one learn run per test binary).
+/// Table samples per step of the robot of the 1 kHz self-consistency test: 4 ms samples, so
+/// that every sample (where the curve's acceleration jumps) falls on a row of the 1 kHz report;
+/// the default 240 gives 10/3 ms.
+const WHOLE_MS_SAMPLES_PER_STEP: usize = 200;
+
+/// The default robot, or the default robot with `samples_per_step` table samples per step.
+fn robot_text(samples_per_step: Option<usize>) -> String {
+    let text = learner::model::DEFAULT_ROBOT_TOML.to_owned();
+    match samples_per_step {
+        None => text,
+        Some(m) => {
+            let default = learner::robot_file::DEFAULT_TABLE_SAMPLES_PER_STEP;
+            let from = format!("table_samples_per_step = {default} ");
+            assert!(
+                text.contains(&from),
+                "the robot file states the default density"
+            );
+            text.replace(&from, &format!("table_samples_per_step = {m} "))
+        }
+    }
+}
+
+fn model_of(samples_per_step: Option<usize>) -> BipedModel {
+    let d = learner::model::RobotDescription::from_toml(&robot_text(samples_per_step)).unwrap();
+    BipedModel::new(d).unwrap()
+}
+
+/// The bytes of a table learned for the robot of `samples_per_step` (a real `learn` run).
+fn learn_table(samples_per_step: Option<usize>) -> Vec<u8> {
+    let tag = samples_per_step.unwrap_or(0);
+    let out = std::env::temp_dir().join(format!("re-gait-walk-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let robot = samples_per_step.map(|_| {
+        let path = out.join("robot.toml");
+        std::fs::write(&path, robot_text(samples_per_step)).unwrap();
+        path
+    });
+    let config = LearnConfig {
+        seed: 7,
+        max_iters: 20,
+        output: out.join("run"),
+        robot,
+        // The offsets space: its table keeps the robot file's step period (0.8 s, whole 10 ms
+        // ticks), which this test's reference needs; a genome table has its own period, and
+        // `report --walk` refuses it (the table does not carry the genome's gait layout).
+        space: learner::learn::SearchSpace::Offsets,
+        ..LearnConfig::default()
+    };
+    let control = RunControl {
+        progress: false,
+        interrupt: None,
+    };
+    learn_robot(&config, &control).expect("a short learn run succeeds");
+    let bytes = std::fs::read(out.join("run").join(learner::learn::TABLE_FILE)).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    bytes
+}
+
+/// The learned table's bytes for the default robot (one learn run per test binary).
 fn learned_table() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
-    BYTES.get_or_init(|| {
-        let out = std::env::temp_dir().join(format!("re-gait-walk-{}", std::process::id()));
-        let config = LearnConfig {
-            seed: 7,
-            max_iters: 20,
-            output: out.clone(),
-            // The offsets space: its table keeps the robot file's step period (0.8 s, whole 10 ms
-            // ticks), which this test's reference needs; a genome table has its own period, and
-            // `report --walk` refuses it (the table does not carry the genome's gait layout).
-            space: learner::learn::SearchSpace::Offsets,
-            ..LearnConfig::default()
-        };
-        let control = RunControl {
-            progress: false,
-            interrupt: None,
-        };
-        learn_robot(&config, &control).expect("a short learn run succeeds");
-        let bytes = std::fs::read(out.join(learner::learn::TABLE_FILE)).unwrap();
-        let _ = std::fs::remove_dir_all(&out);
-        bytes
-    })
+    BYTES.get_or_init(|| learn_table(None))
 }
 
 /// The player's commanded angles (rad, before quantisation) at every goal tick of the walk,
@@ -88,8 +126,12 @@ fn played(bytes: &[u8], tick_us: u32) -> Vec<Vec<f32>> {
 }
 
 fn report(bytes: &[u8], rate: f64) -> Report {
+    report_for(&BipedModel::default_re(), bytes, rate)
+}
+
+fn report_for(model: &BipedModel, bytes: &[u8], rate: f64) -> Report {
     let table = shared::decode(bytes).unwrap();
-    walk_report(&BipedModel::default_re(), &table, STRIDES, 1.0, rate).unwrap()
+    walk_report(model, &table, STRIDES, 1.0, rate).unwrap()
 }
 
 fn joint_columns(r: &Report, prefix: &str) -> Vec<usize> {
@@ -179,8 +221,12 @@ fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn the_walk_report_is_self_consistent_at_1_khz() {
-    let bytes = learned_table();
-    let r = report(bytes, 1000.0);
+    // A table learned for the robot with 4 ms samples (the identities below need the samples
+    // on the rows; the default's 10/3 ms samples are checked between samples by the player
+    // test at a 7 ms tick and by the stride report's own test, learner/tests/played_curve.rs).
+    let model = model_of(Some(WHOLE_MS_SAMPLES_PER_STEP));
+    let bytes = &learn_table(Some(WHOLE_MS_SAMPLES_PER_STEP))[..];
+    let r = report_for(&model, bytes, 1000.0);
     let (header, cells) = parse_csv(&r.to_csv());
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let num = |row: &[String], c: usize| -> f64 { row[c].parse().unwrap() };
@@ -203,7 +249,7 @@ fn the_walk_report_is_self_consistent_at_1_khz() {
         .iter()
         .map(|row| (num(row, col("t")) * 1e6).round() as u64)
         .collect();
-    // Knots: every 40 ms sample up to the start of standing (all segments share Δt here).
+    // Knots: every 4 ms sample up to the start of standing (all segments share Δt here).
     let table = shared::decode(bytes).unwrap();
     let dt_us = u64::from(table.stride.duration_us) / table.stride.sample_count() as u64;
     let tl = shared::timeline::Timeline::of_table(&table, Some(STRIDES)).unwrap();
@@ -260,7 +306,6 @@ fn the_walk_report_is_self_consistent_at_1_khz() {
     //    torques. Away from knots these differences are O(h²) from the exact derivatives; at
     //    a knot the second difference is the mean of the one-sided accelerations, where the
     //    report states the one after the knot, so knot rows are compared on their neighbours.
-    let model = BipedModel::default_re();
     let mut data = BipedData::new(&model);
     let (zx, zy, sx, sy, sup) = (
         col("zmp_x"),
