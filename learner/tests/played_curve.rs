@@ -164,15 +164,16 @@ fn a_gait_feasible_at_its_samples_that_dips_below_the_floor_between_them_is_infe
     assert!(Evaluator::feasible_margins(&ev.margins()));
     let mut table = ev.table().to_vec();
     let dt = ev.layout().dt();
-    // Lift the swing (right) foot a little at sample 2 only, towards its flat pose at sample 10.
+    // Lift the swing (right) foot a little at sample 2 only, towards its pose at sample 6.
     // Catmull–Rom's outer weight C3(u) = (u³ − u²)/2 is negative on (0, 1), so the segment
-    // from lift-off (sample 0) to sample 1, where the foot is microns above the floor, sinks by
-    // about 1/16 of that lift at u = 1/2, while every sample stays where it was. The nominal
-    // foot is a few microns up there, so 1.5 % of the way to sample 10 (about 60 µm of lift)
-    // sinks it about 1 µm below the floor; larger lifts would break the torque and friction
-    // limits at the samples through the accelerations they add.
-    let alpha = 0.015;
-    let flat = table[10];
+    // from sample 1 to sample 2, where the foot is a fraction of a micron above the floor
+    // (the lift profile 64 τ³(1−τ)³ starts flat; samples are 10/3 ms apart), sinks between the
+    // samples while every sample stays where it was or rises. 0.6 % of the way to sample 6 is
+    // enough to sink it about 0.1 µm below the floor at the grid's kinematic point between
+    // samples 1 and 2 (5 ms); larger lifts would break the friction limit at the samples
+    // through the accelerations they add, or put a later sample itself below the floor.
+    let alpha = 0.006;
+    let flat = table[6];
     for (q, to) in table[2][5..10].iter_mut().zip(&flat[5..10]) {
         let lifted = *q + alpha * (to - *q);
         *q = f64::from(lifted as f32);
@@ -187,9 +188,10 @@ fn a_gait_feasible_at_its_samples_that_dips_below_the_floor_between_them_is_infe
     println!("{worst:?}");
     assert_eq!(worst.constraint, "swing_floor");
     assert!(worst.margin < 0.0);
-    // Between lift-off and sample 1, not at a sample.
+    // Just after lift-off and between two samples, not at one.
     let s = worst.t / dt;
-    assert!(s > 0.0 && s < 1.0, "at {} s = sample {s}", worst.t);
+    assert!(s > 0.0 && s < 3.0, "at {} s = sample {s}", worst.t);
+    assert!((s - s.round()).abs() > 0.1, "at {} s = sample {s}", worst.t);
     // Every other constraint holds.
     for b in ev.bindings() {
         if b.constraint != "swing_floor" {
@@ -246,6 +248,7 @@ fn the_stride_report_at_1_khz_is_its_own_derivative() {
         }
         checked += 1;
     }
-    // Seven of every ten rows.
-    assert!(checked >= 1100, "{checked}");
+    // One row in every 10/3 ms table interval of the stride (480), the others' ±1 ms window
+    // touches a sample.
+    assert!(checked >= 450, "{checked}");
 }
