@@ -15,10 +15,10 @@ fn main() {
     let wide = [
         (0.10, 0.16),
         (0.08, 0.15),
-        (0.05, 0.50),
+        (0.05, 0.65),
         (0.40, 1.40),
         (0.005, 0.030),
-        (1.0, 3.0),
+        (1.0, 5.0),
     ];
     let space = GenomeSpace::new(model.clone(), wide, vec![0.0; 30]);
     let mut problem = GenomeProblem::new(space.clone());

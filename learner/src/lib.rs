@@ -32,6 +32,7 @@ pub mod report;
 pub mod results;
 pub mod robot_file;
 pub mod segments;
+pub mod setup;
 pub mod sim;
 pub mod solver;
 pub mod stats;

@@ -533,15 +533,13 @@ pub(crate) fn legs_ik(
 }
 
 /// The evaluator of offsets from the nominal gait of `model` (the default origin), with the
-/// plan it was built from.
+/// plan it was built from: [`crate::setup`]'s plan and evaluator.
 pub fn nominal_evaluator(
     model: BipedModel,
 ) -> Result<(crate::evaluator::Evaluator, NominalGait), PlanError> {
-    let gait = plan_nominal(&model, &PlanConfig::from_model(&model))?;
-    Ok((
-        crate::evaluator::Evaluator::new(model, gait.samples.clone()),
-        gait,
-    ))
+    use crate::setup::{evaluator_for, plan_for, Origin};
+    let (_, gait) = plan_for(&model)?;
+    Ok((evaluator_for(model, Origin::Nominal, &gait), gait))
 }
 
 /// Υ of the nominal gait itself (zero offsets) and whether it is feasible.

@@ -10,17 +10,10 @@ use shared::{EncodeError, GaitTable, Provenance, SampleBlock, Segment};
 
 use crate::evaluator::Evaluator;
 use crate::model::{BipedModel, N_JOINTS};
-use crate::planner::{plan_nominal, NominalGait, PlanConfig, PlanError};
+use crate::planner::{NominalGait, PlanConfig, PlanError};
 use crate::segments::{plan_segment, segment_for_stride, SegmentKind, SegmentPlan};
-
-/// The trajectory the parameters are offsets from (DESIGN.md §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Origin {
-    /// The zero pose (paper-literal): legs straight, feet flat, no motion.
-    Zero,
-    /// The planned nominal gait (the default).
-    Nominal,
-}
+pub use crate::setup::Origin;
+use crate::setup::{evaluator_for, plan_for};
 
 /// Why a table could not be written.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,8 +77,7 @@ fn bytes_of(samples: &[[f64; N_JOINTS]]) -> Vec<u8> {
 impl TableWriter {
     /// Plans what the tables need.
     pub fn new(model: BipedModel, origin: Origin) -> Result<Self, TableError> {
-        let cfg = PlanConfig::from_model(&model);
-        let nominal = plan_nominal(&model, &cfg)?;
+        let (cfg, nominal) = plan_for(&model)?;
         Self::with_plan(model, &cfg, nominal, origin)
     }
 
@@ -99,10 +91,7 @@ impl TableWriter {
     ) -> Result<Self, TableError> {
         let start = plan_segment(&model, cfg, &nominal, SegmentKind::Start)?;
         let stop = plan_segment(&model, cfg, &nominal, SegmentKind::Stop)?;
-        let evaluator = match origin {
-            Origin::Nominal => Evaluator::new(model, nominal.samples.clone()),
-            Origin::Zero => Evaluator::with_zero_origin(model),
-        };
+        let evaluator = evaluator_for(model, origin, &nominal);
         Ok(Self {
             evaluator,
             nominal,

@@ -18,12 +18,11 @@ use std::fmt;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 
 use crate::evaluator::Evaluator;
 use crate::model::{BipedModel, RobotDescription};
-use crate::planner::{plan_nominal, PlanConfig};
-use crate::table::Origin;
+use crate::setup::Origin;
 
 pub mod compare;
 pub mod eval;
@@ -143,26 +142,8 @@ pub struct ModelArgs {
     #[arg(long)]
     pub robot: Option<PathBuf>,
     /// Origin the parameters are offsets from.
-    #[arg(long, value_enum, default_value_t = OriginArg::Nominal)]
-    pub origin: OriginArg,
-}
-
-/// `--origin` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum OriginArg {
-    /// The planned nominal gait.
-    Nominal,
-    /// The zero pose (paper-literal).
-    Zero,
-}
-
-impl From<OriginArg> for Origin {
-    fn from(o: OriginArg) -> Self {
-        match o {
-            OriginArg::Nominal => Origin::Nominal,
-            OriginArg::Zero => Origin::Zero,
-        }
-    }
+    #[arg(long, value_enum, default_value_t = Origin::Nominal)]
+    pub origin: Origin,
 }
 
 impl ModelArgs {
@@ -183,18 +164,9 @@ impl ModelArgs {
     /// The evaluator of `model` (read from `--robot`) and `--origin`: plans the nominal gait
     /// for the nominal origin.
     pub fn evaluator_of(&self, model: BipedModel) -> Result<Evaluator, CliError> {
-        Ok(match self.origin {
-            OriginArg::Zero => Evaluator::with_zero_origin(model),
-            OriginArg::Nominal => {
-                let gait = plan_nominal(&model, &PlanConfig::from_model(&model)).map_err(|e| {
-                    CliError::Input(format!(
-                        "nominal gait for robot {}: {e}",
-                        model.description.name
-                    ))
-                })?;
-                Evaluator::new(model, gait.samples)
-            }
-        })
+        let name = model.description.name.clone();
+        crate::setup::origin_evaluator(model, self.origin)
+            .map_err(|e| CliError::Input(format!("nominal gait for robot {name}: {e}")))
     }
 }
 

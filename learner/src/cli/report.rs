@@ -210,7 +210,6 @@ fn stride(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::OriginArg;
     use crate::model::BipedModel;
     use crate::table::{Origin, TableWriter};
 
@@ -226,7 +225,7 @@ mod tests {
         let args = ReportArgs {
             model: ModelArgs {
                 robot: None,
-                origin: OriginArg::Nominal,
+                origin: Origin::Nominal,
             },
             params: None,
             table: Some(table_path),

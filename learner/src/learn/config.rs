@@ -1,6 +1,7 @@
 //! Settings of `learner learn`: the paper's defaults, overridable from a TOML file and from the
 //! command line (command line wins over the file, the file over the defaults).
 
+use crate::setup::Origin;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -27,7 +28,7 @@ pub struct LearnConfig {
     /// Robot description file (TOML); `None`: the paper's RE (`robots/re.toml`).
     pub robot: Option<PathBuf>,
     /// Origin the learned offsets are added to (DESIGN.md §3).
-    pub origin: GaitOrigin,
+    pub origin: Origin,
     /// Folder the gait table and the run report are written to.
     pub output: PathBuf,
     /// Iteration cap (the paper's `k > 200`).
@@ -228,17 +229,6 @@ impl GenomeConfig {
     }
 }
 
-/// The trajectory the learned key-pose offsets are added to (DESIGN.md §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum GaitOrigin {
-    /// The planned nominal (LIPM) gait: the default, feasible on its own.
-    #[default]
-    Nominal,
-    /// The zero pose (paper-literal).
-    Zero,
-}
-
 /// EDA_S_Q's parameters (paper §V defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -278,7 +268,7 @@ impl Default for LearnConfig {
         Self {
             seed: 1,
             robot: None,
-            origin: GaitOrigin::Nominal,
+            origin: Origin::Nominal,
             output: PathBuf::from("out"),
             max_iters: 200,
             threshold: None,
@@ -434,7 +424,7 @@ impl LearnConfig {
                 "threshold: must be finite (found {t})"
             )));
         }
-        if self.space == SearchSpace::Genome && self.origin == GaitOrigin::Zero {
+        if self.space == SearchSpace::Genome && self.origin == Origin::Zero {
             return Err(ConfigError::Invalid(
                 "origin: `zero` needs `--space offsets` (the genome's offsets are always from \
                  its own planned gait)"

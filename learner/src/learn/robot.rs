@@ -1,15 +1,15 @@
 //! `learner learn` on the real robot: the biped evaluator as the problem, the gait-table
 //! writer as the table builder, the final constraint margins in the report.
 
-use crate::evaluator::{Evaluator, Margins};
+use crate::evaluator::Margins;
 use crate::model::{BipedModel, RobotDescription, N_JOINTS};
-use crate::planner;
 use crate::problem::{Evaluation, Problem};
-use crate::table::{Origin, TableWriter};
+use crate::setup::Origin;
+use crate::table::{TableError, TableWriter};
 
 use super::{
-    learn_choosing, Candidate, ConfigError, GaitArtifacts, GaitOrigin, LearnConfig, LearnError,
-    LearnOutcome, RunControl, SearchSpace,
+    learn_choosing, Candidate, ConfigError, GaitArtifacts, LearnConfig, LearnError, LearnOutcome,
+    RunControl, SearchSpace,
 };
 
 fn margins_json(m: &Margins) -> serde_json::Value {
@@ -52,32 +52,22 @@ pub fn learn_robot(config: &LearnConfig, control: &RunControl) -> Result<LearnOu
     }
     // Sizes first: nothing is planned or allocated for settings beyond the budget.
     config.check_sizes(model.description.gait.key_poses.len(), N_JOINTS)?;
-    let (evaluator, origin) = match config.origin {
-        GaitOrigin::Nominal => {
-            let (ev, _) = planner::nominal_evaluator(model.clone()).map_err(|e| {
-                ConfigError::Invalid(format!(
-                    "nominal gait for robot {}: {e}",
-                    model.description.name
-                ))
-            })?;
-            (ev, Origin::Nominal)
-        }
-        GaitOrigin::Zero => (Evaluator::with_zero_origin(model.clone()), Origin::Zero),
-    };
+    // The one setup of this robot and origin: the nominal plan, its start and stop half steps
+    // and the origin's evaluator, planned once (crate::setup) — also so that a robot whose
+    // table cannot be planned fails before learning, not after it.
+    let origin = config.origin;
+    let name = model.description.name.clone();
+    let sim_model = model.clone();
+    let mut writer = TableWriter::new(model, origin).map_err(|e| match e {
+        TableError::Plan(e) => ConfigError::Invalid(format!("nominal gait for robot {name}: {e}")),
+        e => ConfigError::Invalid(format!("gait table for robot {name}: {e}")),
+    })?;
+    let evaluator = writer.evaluator().clone();
     let mut check = evaluator.clone();
     let mut eval = Evaluation::new(check.key_poses(), check.joints());
     check.evaluate(&vec![0.0; check.key_poses() * check.joints()], &mut eval);
     let (origin_upsilon, origin_feasible) = (eval.upsilon, eval.feasible);
     let seed = config.seed;
-    // Plan everything the table needs now, so that a robot whose table cannot be planned
-    // fails before learning, not after it.
-    let sim_model = model.clone();
-    let mut writer = TableWriter::new(model, origin).map_err(|e| {
-        ConfigError::Invalid(format!(
-            "gait table for robot {}: {e}",
-            check.model().description.name
-        ))
-    })?;
     let robust = config.robust;
     let build =
         move |candidates: &[Candidate]| -> Result<GaitArtifacts, String> {
