@@ -311,6 +311,9 @@ pub struct Evaluator {
     grid: ConstraintGrid,
     /// The played-curve basis of each grid point (parallel to `grid.points()`).
     grid_bases: Vec<PlayedBasis>,
+    /// Joint limits (rad), GC2.
+    joint_min: [f64; N_JOINTS],
+    joint_max: [f64; N_JOINTS],
     origin: Vec<[f64; N_JOINTS]>,
     scales: [f64; 9],
     data: BipedData,
@@ -335,6 +338,8 @@ impl Evaluator {
         assert_eq!(origin.len(), n, "origin must have {n} samples");
         let basis = OffsetBasis::new(&layout);
         let grid = ConstraintGrid::new(&layout);
+        let joint_min = core::array::from_fn(|j| model.joints[j].min);
+        let joint_max = core::array::from_fn(|j| model.joints[j].max);
         let grid_bases = grid.points.iter().map(|p| PlayedBasis::at(p.u)).collect();
         let data = BipedData::new(&model);
         let scales = scales(&model);
@@ -355,6 +360,8 @@ impl Evaluator {
             basis,
             grid,
             grid_bases,
+            joint_min,
+            joint_max,
             origin,
             scales,
             data,
@@ -665,14 +672,26 @@ impl Evaluator {
         let (l1, _) = self.model.foot_size();
         let n_f = l1 / 2.0;
         let n_g = N_JOINTS as f64 * self.model.stall_torque();
-        // GC2 on every stored (f32) sample of both steps.
+        // GC2 on every stored (f32) sample of both steps: each row's nearest limit, then one
+        // comparison per row (a NaN sample makes its row's value NaN, which always binds).
+        let (lo, hi) = (&self.joint_min, &self.joint_max);
         for (k, row) in self.table.iter().enumerate() {
-            for (j, joint) in self.model.joints.iter().enumerate() {
-                let v = (row[j] - joint.min).min(joint.max - row[j]);
-                if below(v, margins.joint_limits) {
-                    margins.joint_limits = v;
-                    binding[3] = k as f64 * dt;
-                }
+            let mut v = f64::INFINITY;
+            let mut nan = false;
+            for j in 0..N_JOINTS {
+                let q = row[j];
+                nan |= q.is_nan();
+                // Plain comparisons (one instruction each; NaN is flagged apart).
+                let (a, b) = (q - lo[j], hi[j] - q);
+                v = if a < v { a } else { v };
+                v = if b < v { b } else { v };
+            }
+            if nan {
+                v = f64::NAN;
+            }
+            if below(v, margins.joint_limits) && !margins.joint_limits.is_nan() {
+                margins.joint_limits = v;
+                binding[3] = k as f64 * dt;
             }
         }
         for (p, basis) in self.grid.points.iter().zip(&self.grid_bases) {
