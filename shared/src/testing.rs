@@ -144,14 +144,19 @@ pub fn rows(joints: usize, samples: usize, angle: impl Fn(usize, usize) -> f32) 
 /// 6 rad/s; 40 samples of `0.4 sin(2π (k/40 + 0.07 j))` over 1.6 s.
 #[must_use]
 pub fn bench_table(model: ServoModel, zero: i32) -> Vec<u8> {
+    bench_table_with_samples(model, zero, 40)
+}
+
+/// [`bench_table`] with `samples` stride samples over the same 1.6 s (e.g. to show that the
+/// player's per-tick cost does not depend on the sample count).
+pub fn bench_table_with_samples(model: ServoModel, zero: i32, samples: usize) -> Vec<u8> {
     const JOINTS: usize = 23;
-    const SAMPLES: usize = 40;
     let joints = alternating_joints(JOINTS, model)
         .into_iter()
         .map(|j| j.zero(zero))
         .collect();
-    TableSpec::from_fn(joints, SAMPLES, 1_600_000, |j, k| {
-        let phase = (k as f32 / SAMPLES as f32 + j as f32 * 0.07) * core::f32::consts::TAU;
+    TableSpec::from_fn(joints, samples, 1_600_000, |j, k| {
+        let phase = (k as f32 / samples as f32 + j as f32 * 0.07) * core::f32::consts::TAU;
         0.4 * phase.sin()
     })
     .with_robot("re")
