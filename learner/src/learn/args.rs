@@ -34,7 +34,7 @@ pub struct LearnArgs {
     /// Consecutive iterations for the threshold rule (default 4).
     #[arg(long, allow_hyphen_values = true)]
     pub consecutive: Option<u32>,
-    /// Threads evaluating each population (default 1; results do not depend on it).
+    /// Threads evaluating each population (default: all cores; results do not depend on it).
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Iterations at which to save Pro_{2|1,j}, comma separated (e.g. 1,30,60,100).

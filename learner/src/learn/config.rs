@@ -38,7 +38,8 @@ pub struct LearnConfig {
     pub threshold: Option<f64>,
     /// Consecutive iterations the target must hold (the paper: 4).
     pub consecutive: u32,
-    /// Threads evaluating each population (results do not depend on it).
+    /// Threads evaluating each population (results do not depend on it). Default: the cores
+    /// the machine offers ([`default_threads`]).
     pub threads: usize,
     /// Iterations at which `Pro_{2|1,j}` is saved (Fig. 7 uses 1, 30, 60, 100).
     pub snapshot_at: Vec<u64>,
@@ -263,6 +264,13 @@ pub struct EdaSqConfig {
     pub cells_per_segment: usize,
 }
 
+/// The default of [`LearnConfig::threads`]: the parallelism the machine offers (1 if it cannot
+/// tell), at most 256. The candidates of a population are independent and each worker has its
+/// own problem, so results are identical at any thread count; only the wall time changes.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(256))
+}
+
 impl Default for LearnConfig {
     fn default() -> Self {
         Self {
@@ -273,7 +281,7 @@ impl Default for LearnConfig {
             max_iters: 200,
             threshold: None,
             consecutive: 4,
-            threads: 1,
+            threads: default_threads(),
             snapshot_at: Vec::new(),
             eda_s_q: EdaSqConfig::default(),
             robust: 0,
