@@ -189,3 +189,58 @@ fn a_closed_stdout_ends_eval_quietly_with_success() {
     assert_eq!(out.status.code(), Some(0));
     assert_eq!(String::from_utf8_lossy(&out.stderr), "");
 }
+
+/// A genome table has its own step period: `report` lays its walk out from the run report
+/// beside it (found by the table's CRC-32), refuses it without one, naming `--run`, and refuses
+/// a `--run` that belongs to another table.
+#[test]
+fn report_reads_a_genome_tables_gait_from_its_run_report() {
+    // Its own folder: the other tests remove theirs when they end.
+    let d = std::env::temp_dir().join(format!("hostile-cli-genome-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let (code, err) = run(&["learn", "--max-iters", "3", "--quiet", "-o", "run"], &d);
+    assert_eq!(code, 0, "{err}");
+    let walk = |table: &str, extra: &[&str]| {
+        let mut args = vec!["report", "--table", table, "--walk", "--rate", "100"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--csv", "walk.csv"]);
+        run(&args, &d)
+    };
+    let (code, err) = walk("run/gait_table.postcard", &[]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(d.join("walk.csv")).unwrap();
+    let table = std::fs::read(d.join("run/gait_table.postcard")).unwrap();
+    let t = shared::decode(&table).unwrap();
+    let walk_us = u64::from(t.start.unwrap().duration_us)
+        + 3 * u64::from(t.stride.duration_us)
+        + u64::from(t.stop.unwrap().duration_us)
+        + 1_000_000;
+    assert_ne!(t.stride.duration_us, 1_600_000, "the genome's own period");
+    assert_eq!(csv.lines().count() as u64 - 1, walk_us / 10_000 + 1);
+    // The same table alone: refused, naming the way out.
+    std::fs::copy(d.join("run/gait_table.postcard"), d.join("alone.postcard")).unwrap();
+    let (code, err) = walk("alone.postcard", &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("1600000 µs") && err.contains("--run FILE"),
+        "{err}"
+    );
+    let (code, err) = walk("alone.postcard", &["--run", "run/run_report.json"]);
+    assert_eq!(code, 0, "{err}");
+    // A run report of another table.
+    let report = std::fs::read_to_string(d.join("run/run_report.json")).unwrap();
+    let crc = format!(
+        "{:#010x}",
+        u32::from_le_bytes(*table.last_chunk::<4>().unwrap())
+    );
+    assert!(report.contains(&crc));
+    std::fs::write(d.join("other.json"), report.replace(&crc, "0x00000000")).unwrap();
+    let (code, err) = walk("alone.postcard", &["--run", "other.json"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("run report other.json") && err.contains("belongs to the table"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -65,8 +65,8 @@ fn learn_table(samples_per_step: Option<usize>) -> Vec<u8> {
         output: out.join("run"),
         robot,
         // The offsets space: its table keeps the robot file's step period (0.8 s, whole 10 ms
-        // ticks), which this test's reference needs; a genome table has its own period, and
-        // `report --walk` refuses it (the table does not carry the genome's gait layout).
+        // ticks); the genome's own table is played in
+        // `the_player_plays_a_learned_genome_walk_as_its_run_report_lays_it_out`.
         space: learner::learn::SearchSpace::Offsets,
         ..LearnConfig::default()
     };
@@ -78,6 +78,38 @@ fn learn_table(samples_per_step: Option<usize>) -> Vec<u8> {
     let bytes = std::fs::read(out.join("run").join(learner::learn::TABLE_FILE)).unwrap();
     let _ = std::fs::remove_dir_all(&out);
     bytes
+}
+
+/// A table of the default main job's search space, the gait genome (a real, short `learn`
+/// run), and the robot its run report says it was learned for: the robot file with the
+/// genome's gait settings, read back from `run_report.json` as `learner report` reads it.
+fn learn_genome_table() -> (Vec<u8>, BipedModel) {
+    let out = std::env::temp_dir().join(format!("re-gait-walk-genome-{}", std::process::id()));
+    let config = LearnConfig {
+        seed: 7,
+        max_iters: 4,
+        output: out.join("run"),
+        ..LearnConfig::default()
+    };
+    assert_eq!(config.space, learner::learn::SearchSpace::Genome);
+    let control = RunControl {
+        progress: false,
+        interrupt: None,
+    };
+    learn_robot(&config, &control).expect("a short genome learn run succeeds");
+    let bytes = std::fs::read(out.join("run").join(learner::learn::TABLE_FILE)).unwrap();
+    let run: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(out.join("run").join(learner::learn::REPORT_FILE)).unwrap(),
+    )
+    .unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    let crc = u32::from_le_bytes(*bytes.last_chunk::<4>().unwrap());
+    assert_eq!(run["table_crc32"], format!("{crc:#010x}"));
+    let config: LearnConfig = serde_json::from_value(run["config"].clone()).unwrap();
+    let x: Vec<f64> = serde_json::from_value(run["best_params"].clone()).unwrap();
+    let model =
+        learner::learn::genome::learned_model(BipedModel::default_re(), &config, &x).unwrap();
+    (bytes, model)
 }
 
 /// The learned table's bytes for the default robot (one learn run per test binary).
@@ -101,12 +133,11 @@ fn played(bytes: &[u8], tick_us: u32) -> Vec<Vec<f32>> {
     p.tick(&mut buf).unwrap(); // torque on
     let stride_us = u64::from(table.stride.duration_us);
     let start_us = u64::from(table.start.unwrap().duration_us);
-    let stop_at_us = start_us + u64::from(STRIDES - 1) * stride_us + 500_000;
-    assert_eq!(
-        stop_at_us % u64::from(tick_us),
-        0,
-        "the stop falls on a tick"
-    );
+    // On the first tick half a second or more into the last stride.
+    let tick = u64::from(tick_us);
+    let stop_at_us =
+        (start_us + u64::from(STRIDES - 1) * stride_us + 500_000).div_ceil(tick) * tick;
+    assert!(stop_at_us + tick < start_us + u64::from(STRIDES) * stride_us);
     let mut out = Vec::new();
     loop {
         p.tick(&mut buf).unwrap();
@@ -123,10 +154,6 @@ fn played(bytes: &[u8], tick_us: u32) -> Vec<Vec<f32>> {
         assert!(out.len() < 10_000, "the player never stopped");
     }
     out
-}
-
-fn report(bytes: &[u8], rate: f64) -> Report {
-    report_for(&BipedModel::default_re(), bytes, rate)
 }
 
 fn report_for(model: &BipedModel, bytes: &[u8], rate: f64) -> Report {
@@ -151,10 +178,55 @@ fn the_player_plays_the_walk_report_between_samples_too() {
     play_against_report(ODD_TICK_US);
 }
 
+#[test]
+fn the_player_plays_a_learned_genome_walk_as_its_run_report_lays_it_out() {
+    let (bytes, model) = learn_genome_table();
+    let table = shared::decode(&bytes).unwrap();
+    // The genome chose its own step period: the robot file's layout does not fit the table,
+    // and the report says so rather than lay the walk out wrongly.
+    assert_ne!(table.stride.duration_us, 1_600_000);
+    let refused = walk_report(&BipedModel::default_re(), &table, STRIDES, 1.0, 100.0);
+    assert!(matches!(
+        refused,
+        Err(learner::walk::WalkError::Shape { .. })
+    ));
+    for tick_us in [TICK_US, ODD_TICK_US] {
+        play_against_report_for(&model, &bytes, tick_us);
+    }
+    // The report lays the walk out with the genome's support phases: over the strides, the
+    // share of 1 kHz rows in double support is the genome's (not the robot file's 25 %).
+    let g = &model.description.gait;
+    let share = (g.samples_per_step - (g.heel_strike - 1)) as f64 / g.samples_per_step as f64;
+    let r = report_for(&model, &bytes, 1000.0);
+    let t = r.column("t").unwrap();
+    let start_s = f64::from(table.start.unwrap().duration_us) * 1e-6;
+    let strides_s = f64::from(STRIDES) * f64::from(table.stride.duration_us) * 1e-6;
+    let in_strides: Vec<usize> = (0..r.rows.len())
+        .filter(|&i| r.rows[i][t] >= start_s && r.rows[i][t] < start_s + strides_s)
+        .collect();
+    let double = in_strides
+        .iter()
+        .filter(|&&i| r.support[i] == "double")
+        .count();
+    let measured = double as f64 / in_strides.len() as f64;
+    eprintln!("genome walk: double support {measured:.4} of the strides, genome {share:.4}");
+    assert!(
+        (measured - share).abs() < 0.01,
+        "{measured} against {share}"
+    );
+    assert!(
+        (share - 0.25).abs() > 0.02,
+        "the genome moved the support share"
+    );
+}
+
 fn play_against_report(tick_us: u32) {
-    let bytes = learned_table();
+    play_against_report_for(&BipedModel::default_re(), learned_table(), tick_us);
+}
+
+fn play_against_report_for(model: &BipedModel, bytes: &[u8], tick_us: u32) {
     let ticks = played(bytes, tick_us);
-    let r = report(bytes, 1e6 / f64::from(tick_us));
+    let r = report_for(model, bytes, 1e6 / f64::from(tick_us));
     let q = joint_columns(&r, "");
     let t = r.column("t").unwrap();
     for (i, row) in r.rows.iter().enumerate() {
@@ -166,7 +238,9 @@ fn play_against_report(tick_us: u32) {
         + u64::from(STRIDES) * u64::from(table.stride.duration_us);
     let entry = (stop_us / u64::from(tick_us)) as usize;
     let around = (100_000 / tick_us) as usize; // ±0.1 s
-    let first_stride = (1_300_000 / tick_us) as usize;
+                                               // From 0.1 s into the first stride.
+    let first_stride =
+        ((u64::from(table.start.unwrap().duration_us) + 100_000) / u64::from(tick_us)) as usize;
     let step = |i: usize| {
         (0..N_JOINTS)
             .map(|j| (ticks[i][j] - ticks[i - 1][j]).abs())

@@ -39,6 +39,13 @@ pub struct ReportArgs {
     /// Seconds of standing at the end of the --walk.
     #[arg(long, default_value_t = 1.0, requires = "walk")]
     pub stand: f64,
+    /// The run report (`run_report.json`) of the `learner learn` that wrote --table. A table
+    /// stores joint angles and durations only; a genome run's gait settings (step period and
+    /// length, foot spacing, support phases) come from its run report. Default: the
+    /// `run_report.json` beside the table, when it names that table by its CRC-32. Give the
+    /// same --robot as the run.
+    #[arg(long, requires = "table")]
+    pub run: Option<PathBuf>,
     /// CSV output file (stdout when neither --csv nor --json is given).
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -87,6 +94,10 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
         ),
         _ => None,
     };
+    let model = match (&args.table, &table_bytes) {
+        (Some(path), Some(bytes)) => table_model(model, path, bytes, args)?,
+        _ => model,
+    };
     let walk = table.as_ref().filter(|_| args.walk);
     match walk {
         Some(table) => check_walk(table, args)?,
@@ -102,8 +113,13 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
     }
     let report = match (walk, &args.table) {
         (Some(table), Some(path)) => {
-            walk_report(&model, table, args.strides, args.stand, rate_of(args)?)
-                .map_err(|e| CliError::Input(format!("gait table {}: {e}", path.display())))?
+            walk_report(&model, table, args.strides, args.stand, rate_of(args)?).map_err(|e| {
+                let hint = match e {
+                    crate::walk::WalkError::Shape { .. } => GENOME_HINT,
+                    _ => "",
+                };
+                CliError::Input(format!("gait table {}: {e}{hint}", path.display()))
+            })?
         }
         _ => {
             let mut ev = args.model.evaluator_of(model)?;
@@ -122,6 +138,74 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
         write_output(p, json.as_bytes())?;
     }
     Ok(())
+}
+
+/// What a table of another gait needs: its run report.
+const GENOME_HINT: &str = "; a table of a learned genome (its own step period) is reported \
+     with the run report of its `learner learn` (--run FILE, or run_report.json beside the table)";
+
+/// Longest run report read (bytes): its history is a few hundred bytes per iteration.
+pub const MAX_RUN_REPORT_LEN: u64 = 64 << 20;
+
+/// What `learner report` reads from a run report: the run's settings, the table it wrote and
+/// its best vector.
+#[derive(serde::Deserialize)]
+struct RunRecord {
+    config: crate::learn::LearnConfig,
+    table_crc32: String,
+    best_params: Vec<f64>,
+}
+
+/// The robot the table at `path` (`bytes`) was learned for: `model` itself, or, for a table a
+/// genome run wrote, `model` with the run's learned gait settings
+/// ([`crate::learn::genome::learned_model`]), from `--run` or the run report beside the table.
+/// An explicit `--run` that belongs to another table (by CRC-32) is an error; a run report
+/// found beside the table that does not name it is ignored.
+fn table_model(
+    model: crate::model::BipedModel,
+    path: &std::path::Path,
+    bytes: &[u8],
+    args: &ReportArgs,
+) -> Result<crate::model::BipedModel, CliError> {
+    let crc = bytes
+        .last_chunk::<4>()
+        .map_or(0, |b| u32::from_le_bytes(*b));
+    let (run_path, explicit) = match &args.run {
+        Some(p) => (p.clone(), true),
+        None => {
+            let beside = path
+                .parent()
+                .unwrap_or(std::path::Path::new(""))
+                .join(crate::learn::REPORT_FILE);
+            if !beside.is_file() {
+                return Ok(model);
+            }
+            (beside, false)
+        }
+    };
+    let run_bytes = read_input(&run_path, "run report", MAX_RUN_REPORT_LEN)?;
+    let named = |e: &dyn std::fmt::Display| {
+        CliError::Input(format!("run report {}: {e}", run_path.display()))
+    };
+    let run: RunRecord = match serde_json::from_slice(&run_bytes) {
+        Ok(r) => r,
+        Err(e) if explicit => return Err(named(&e)),
+        Err(_) => return Ok(model),
+    };
+    if run.table_crc32 != format!("{crc:#010x}") {
+        if explicit {
+            return Err(named(&format_args!(
+                "it belongs to the table with CRC-32 {}, not to {} ({crc:#010x})",
+                run.table_crc32,
+                path.display()
+            )));
+        }
+        return Ok(model);
+    }
+    if run.config.space != crate::learn::SearchSpace::Genome {
+        return Ok(model);
+    }
+    crate::learn::genome::learned_model(model, &run.config, &run.best_params).map_err(|e| named(&e))
 }
 
 /// An output path that cannot be written whole later (a folder, or in a folder that does not
@@ -181,13 +265,19 @@ fn stride(
 ) -> Result<Report, CliError> {
     if let Some((table, path)) = table {
         let n = ev.layout().stride_samples();
-        if table.joints.len() != N_JOINTS || table.stride.sample_count() != n {
+        let period_us = (ev.layout().step_period * 2.0 * 1e6).round() as u32;
+        if table.joints.len() != N_JOINTS
+            || table.stride.sample_count() != n
+            || table.stride.duration_us != period_us
+        {
             return Err(CliError::Input(format!(
-                "gait table {}: expected a stride of {n} samples × {N_JOINTS} joints for this \
-                 robot (found {} × {})",
+                "gait table {}: expected a stride of {n} samples × {N_JOINTS} joints over \
+                 {period_us} µs for this robot (found {} × {} over {} µs){}",
                 path.display(),
                 table.stride.sample_count(),
-                table.joints.len()
+                table.joints.len(),
+                table.stride.duration_us,
+                GENOME_HINT
             )));
         }
         let rows: Vec<[f64; N_JOINTS]> = (0..n)
@@ -233,6 +323,7 @@ mod tests {
             walk: false,
             strides: 3,
             stand: 1.0,
+            run: None,
             csv: Some(csv_path.clone()),
             json: None,
         };

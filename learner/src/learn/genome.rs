@@ -94,6 +94,38 @@ pub fn genome_space(model: BipedModel, config: &LearnConfig) -> Result<GenomeSpa
     })
 }
 
+/// The robot whose gait genome `x` of a genome run with settings `config` plans: `model` with
+/// the genome's gait settings (CoM height, foot spacing, heel strike, step period and length,
+/// swing apex), exactly as [`GenomeSpace::configure`] set them during the run. A table stores
+/// only joint angles and segment durations; this is what lays a genome table's walk on the
+/// timeline (stance feet, support phases) for `learner report`. The offset scales play no part,
+/// so nothing is measured.
+pub fn learned_model(
+    model: BipedModel,
+    config: &LearnConfig,
+    x: &[f64],
+) -> Result<BipedModel, ConfigError> {
+    let n = KEY_POSES * crate::genome::COLUMNS;
+    if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+        return Err(ConfigError::Invalid(format!(
+            "best_params: a genome has {n} finite coordinates, found {} ({} non-finite)",
+            x.len(),
+            x.iter().filter(|v| !v.is_finite()).count()
+        )));
+    }
+    config.genome.check()?;
+    let space = GenomeSpace::new(
+        model,
+        config.genome.ranges(),
+        vec![0.0; KEY_POSES * N_JOINTS],
+    );
+    let space = match config.speed {
+        Speed::Nominal => space,
+        Speed::Fixed(v) => space.with_speed(v),
+    };
+    Ok(space.configure(x).0)
+}
+
 fn physical_json(space: &GenomeSpace, x: &[f64], p: &Physical, d: &Physical) -> serde_json::Value {
     let value = |p: &Physical, g: Gene| match g {
         Gene::ComHeight => p.com_height,
@@ -217,14 +249,16 @@ pub fn learn_genome(
         // The search scores the stride; the start and stop half steps are planned only for
         // the table, and can break a joint limit the stride keeps. Take the best candidate
         // whose whole table is valid, and say which were passed over and why.
+        // Each candidate is planned and written once: the artifacts made here are the ones
+        // published (and simulated under `--robust`).
         let mut skipped = Vec::new();
-        let mut usable = Vec::new();
+        let mut usable: Vec<(Candidate, GaitArtifacts)> = Vec::new();
         for (rank, c) in candidates.iter().enumerate() {
             if usable.len() >= robust.max(1) {
                 break;
             }
             match genome_artifacts(&space, &nominal, &c.0, seed) {
-                Ok(_) if c.1.feasible || rank == 0 => usable.push(c.clone()),
+                Ok((a, _)) if c.1.feasible || rank == 0 => usable.push((c.clone(), a)),
                 Ok(_) => {}
                 Err(e) => {
                     skipped.push(json!({ "rank": rank, "upsilon": c.1.upsilon, "reason": e }))
@@ -243,9 +277,10 @@ pub fn learn_genome(
         }
         let learned = usable.len();
         if robust > 0 {
-            usable.push(nominal_candidate.clone());
+            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            usable.push((nominal_candidate.clone(), a));
         }
-        let chosen = choose(&space, &nominal, seed, &usable, robust)?;
+        let chosen = choose(&space, &usable, robust)?;
         let chose_nominal = robust > 0 && chosen.0 == learned;
         if chose_nominal {
             eprintln!(
@@ -254,7 +289,7 @@ pub fn learn_genome(
                  (the report's margins.simulation has every candidate's figures)"
             );
         }
-        let (mut artifacts, _) = genome_artifacts(&space, &nominal, &usable[chosen.0].0, seed)?;
+        let mut artifacts = usable.swap_remove(chosen.0).1;
         if let serde_json::Value::Object(m) = &mut artifacts.margins {
             let mut simulation = chosen.1;
             if let serde_json::Value::Object(sim) = &mut simulation {
@@ -280,18 +315,13 @@ pub fn learn_genome(
 #[cfg(feature = "sim")]
 fn choose(
     space: &GenomeSpace,
-    nominal: &Evaluator,
-    seed: u64,
-    candidates: &[Candidate],
+    candidates: &[(Candidate, GaitArtifacts)],
     robust: usize,
 ) -> Result<(usize, serde_json::Value), String> {
-    // Every candidate given: at most `robust.max(1)` learned ones, and the nominal gait last
-    // under `--robust`.
-    let tables = candidates
-        .iter()
-        .map(|(x, _)| genome_artifacts(space, nominal, x, seed).map(|(a, _)| a.table))
-        .collect::<Result<Vec<_>, _>>()?;
-    let upsilons: Vec<f64> = candidates.iter().map(|(_, e)| e.upsilon).collect();
+    // Every candidate given, with its table: at most `robust.max(1)` learned ones, and the
+    // nominal gait last under `--robust`.
+    let tables: Vec<Vec<u8>> = candidates.iter().map(|(_, a)| a.table.clone()).collect();
+    let upsilons: Vec<f64> = candidates.iter().map(|((_, e), _)| e.upsilon).collect();
     let trials = if robust > 0 {
         crate::sim::robust::ROBUST_TRIALS
     } else {
@@ -305,9 +335,7 @@ fn choose(
 #[cfg(not(feature = "sim"))]
 fn choose(
     _space: &GenomeSpace,
-    _nominal: &Evaluator,
-    _seed: u64,
-    _candidates: &[Candidate],
+    _candidates: &[(Candidate, GaitArtifacts)],
     _robust: usize,
 ) -> Result<(usize, serde_json::Value), String> {
     Ok((0, serde_json::Value::Null))
