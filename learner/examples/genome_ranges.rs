@@ -45,6 +45,34 @@ fn main() {
             }
         }
     }
+    // The walking speed of `--speed free`, alone (the default period, so the step length).
+    let defaults = GenomeSpace::new(
+        model.clone(),
+        learner::genome::DEFAULT_RE_RANGES,
+        vec![0.0; 30],
+    );
+    println!("speed (m/s): default {:.4}", defaults.speed());
+    for k in 0..=20 {
+        let v = 0.01 * k as f64;
+        if v <= 0.0 {
+            continue;
+        }
+        let mut p = GenomeProblem::new(defaults.clone().with_speed(v));
+        let x = vec![0.0; KEY_POSES * COLUMNS];
+        match p.space().plan(&x) {
+            Err(err) => println!("  {v:.4}: {err}"),
+            Ok((_, gait)) => {
+                p.evaluate(&x, &mut e);
+                println!(
+                    "  {v:.4}: Υ {:.4} feasible {} violation {:.3e} zmp track {:.2} mm",
+                    e.upsilon,
+                    e.feasible,
+                    e.violation,
+                    1e3 * gait.zmp_error_per_pass.last().copied().unwrap_or(f64::NAN)
+                );
+            }
+        }
+    }
     let scales = GenomeSpace::measure_offset_scales(&model, 0.05).unwrap();
     println!("offset half-widths (mrad), key pose major:");
     for i in 0..3 {

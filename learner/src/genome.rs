@@ -26,6 +26,13 @@
 //! Step length follows from the target speed: `step_length = speed · step_period`, the
 //! nominal's 0.10 m/s by default, so Υ (a mean over the step's samples, i.e. a time average
 //! at a fixed speed) stays comparable across genomes (docs/evaluator.md).
+//!
+//! With a free speed (`--speed free`, [`GenomeSpace::with_free_speed`]) the walking speed is a
+//! gene too: a 13th column ([`FREE_SPEED_COLUMNS`]) whose key pose 1 is the speed (key poses 2
+//! and 3 of it carry nothing), and Υ is taken per metre, scaled to the nominal speed:
+//! `Υ · v_nominal / v` ([`GenomeSpace::per_metre`]). A time average at speed `v` costs
+//! `1 / v` seconds per metre, so this compares a slow and a fast gait by what they cost over
+//! the same distance, and equals Υ at the nominal speed.
 
 use std::fmt;
 
@@ -38,6 +45,15 @@ use crate::problem::{Evaluation, Problem};
 pub const KEY_POSES: usize = 3;
 /// Columns per key pose: the 10 joints, then two chains of physical parameters.
 pub const COLUMNS: usize = N_JOINTS + 2;
+/// Columns per key pose with a free walking speed: [`COLUMNS`], then the speed (key pose 1).
+pub const FREE_SPEED_COLUMNS: usize = COLUMNS + 1;
+/// Coordinate of the free walking speed: key pose 1, column 12.
+pub const SPEED_INDEX: usize = COLUMNS;
+
+/// Default range of the free walking speed (m/s) for the default robot: from half the
+/// nominal's 0.10 m/s to the fastest speed the default gait plans and keeps feasible at its
+/// 0.8 s period (0.13 m/s; 0.14 m/s is out of the legs' reach; `examples/genome_ranges.rs`).
+pub const DEFAULT_RE_SPEED_RANGE: (f64, f64) = (0.05, 0.13);
 
 /// One physical parameter of the genome.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,6 +172,8 @@ pub struct Physical {
     pub step_period: f64,
     /// Step length (m) = speed × period.
     pub step_length: f64,
+    /// Walking speed (m/s): the target speed, or the free speed gene's value.
+    pub speed: f64,
     /// Swing apex (m).
     pub swing_apex: f64,
     /// Swing-arc exponent.
@@ -168,6 +186,8 @@ pub struct GenomeSpace {
     model: BipedModel,
     ranges: [Range; 6],
     speed: f64,
+    /// The free speed gene's range (m/s), `None` at a fixed speed.
+    free_speed: Option<Range>,
     offset_scale: Vec<f64>,
 }
 
@@ -219,6 +239,7 @@ impl GenomeSpace {
             model,
             ranges,
             speed,
+            free_speed: None,
             offset_scale,
         }
     }
@@ -234,7 +255,65 @@ impl GenomeSpace {
     /// Sets the target walking speed (m/s): step length = speed × period.
     pub fn with_speed(mut self, speed: f64) -> Self {
         self.speed = speed;
+        self.free_speed = None;
         self
+    }
+
+    /// Makes the walking speed a gene over `[low, high]` m/s (widened to hold the target
+    /// speed, its default), in [`FREE_SPEED_COLUMNS`] columns; Υ is then taken per metre
+    /// ([`GenomeSpace::per_metre`]).
+    pub fn with_free_speed(mut self, low: f64, high: f64) -> Self {
+        self.free_speed = Some(Range {
+            low: low.min(self.speed),
+            default: self.speed,
+            high: high.max(self.speed),
+        });
+        self
+    }
+
+    /// The free speed gene's range, if the speed is free.
+    pub fn free_speed(&self) -> Option<Range> {
+        self.free_speed
+    }
+
+    /// Columns per key pose: [`COLUMNS`], or [`FREE_SPEED_COLUMNS`] with a free speed.
+    pub fn columns(&self) -> usize {
+        if self.free_speed.is_some() {
+            FREE_SPEED_COLUMNS
+        } else {
+            COLUMNS
+        }
+    }
+
+    /// Length of a genome vector: key poses × [`GenomeSpace::columns`].
+    pub fn dimension(&self) -> usize {
+        KEY_POSES * self.columns()
+    }
+
+    /// Index of `gene`'s coordinate in this space's vectors ([`Gene::index`] at a fixed
+    /// speed).
+    pub fn index(&self, gene: Gene) -> usize {
+        let k = Gene::ALL.iter().position(|&g| g == gene).unwrap_or(0);
+        let (column, pose) = (N_JOINTS + k / KEY_POSES, k % KEY_POSES);
+        pose * self.columns() + column
+    }
+
+    /// Walking speed (m/s) of genome `x`: the target speed, or the free speed gene's value.
+    pub fn speed_of(&self, x: &[f64]) -> f64 {
+        match self.free_speed {
+            Some(r) => r.value(x[SPEED_INDEX]),
+            None => self.speed,
+        }
+    }
+
+    /// The factor that makes genome `x`'s Υ a cost per metre on the nominal speed's scale:
+    /// `v_target / v(x)` with a free speed (a time average at `v` lasts `1 / v` s per metre),
+    /// exactly 1 at a fixed speed.
+    pub fn per_metre(&self, x: &[f64]) -> f64 {
+        match self.free_speed {
+            Some(_) => self.speed / self.speed_of(x),
+            None => 1.0,
+        }
     }
 
     /// The range of `gene`.
@@ -259,7 +338,7 @@ impl GenomeSpace {
 
     /// The physical parameters of genome `x`.
     pub fn physical(&self, x: &[f64]) -> Physical {
-        let v = |gene: Gene| self.range(gene).value(x[gene.index()]);
+        let v = |gene: Gene| self.range(gene).value(x[self.index(gene)]);
         let n = self.model.description.gait.samples_per_step;
         let share = v(Gene::DoubleSupport);
         let ds_samples = ((share * n as f64).round() as usize).clamp(0, n - 2);
@@ -271,7 +350,8 @@ impl GenomeSpace {
             double_support: ds_samples as f64 / n as f64,
             heel_strike,
             step_period,
-            step_length: self.speed * step_period,
+            step_length: self.speed_of(x) * step_period,
+            speed: self.speed_of(x),
             swing_apex: v(Gene::SwingApex),
             swing_exponent: v(Gene::SwingExponent),
         }
@@ -298,7 +378,7 @@ impl GenomeSpace {
         out.clear();
         for i in 0..KEY_POSES {
             for j in 0..N_JOINTS {
-                let u = x[i * COLUMNS + j].clamp(-1.0, 1.0);
+                let u = x[i * self.columns() + j].clamp(-1.0, 1.0);
                 out.push(u * self.offset_scale[i * N_JOINTS + j]);
             }
         }
@@ -309,11 +389,11 @@ impl GenomeSpace {
     /// which sets the step length at a fixed speed, and foot spacing), the one pushed furthest
     /// towards its high end; a too-short start/stop segment names the step period.
     pub fn plan(&self, x: &[f64]) -> Result<(BipedModel, NominalGait), GenomeError> {
-        if x.len() != KEY_POSES * COLUMNS || x.iter().any(|v| !v.is_finite()) {
+        if x.len() != self.dimension() || x.iter().any(|v| !v.is_finite()) {
             return Err(GenomeError::BadVector {
                 reason: format!(
                     "need {} finite coordinates, got {} ({} non-finite)",
-                    KEY_POSES * COLUMNS,
+                    self.dimension(),
                     x.len(),
                     x.iter().filter(|v| !v.is_finite()).count()
                 ),
@@ -324,9 +404,13 @@ impl GenomeSpace {
             PlanError::Unreachable { .. } => {
                 let mut culprit = Gene::ComHeight;
                 for g in [Gene::StepPeriod, Gene::FootSpacing] {
-                    if x[g.index()] > x[culprit.index()] {
+                    if x[self.index(g)] > x[self.index(culprit)] {
                         culprit = g;
                     }
+                }
+                // A free speed lengthens the step at any period.
+                if self.free_speed.is_some() && x[SPEED_INDEX] > x[self.index(culprit)] {
+                    return "speed";
                 }
                 culprit.name()
             }
@@ -425,13 +509,14 @@ impl Problem for GenomeProblem {
     }
 
     fn joints(&self) -> usize {
-        COLUMNS
+        self.space.columns()
     }
 
     fn evaluate(&mut self, x: &[f64], out: &mut Evaluation) {
+        let columns = self.space.columns();
         out.key_pose_zmp_error.resize(KEY_POSES, f64::INFINITY);
         out.key_pose_torque
-            .resize(KEY_POSES * COLUMNS, f64::INFINITY);
+            .resize(KEY_POSES * columns, f64::INFINITY);
         let (model, gait) = match self.space.plan(x) {
             Ok(p) => p,
             Err(_) => {
@@ -454,10 +539,17 @@ impl Problem for GenomeProblem {
         for i in 0..KEY_POSES {
             let row = &self.inner.key_pose_torque[i * N_JOINTS..(i + 1) * N_JOINTS];
             let mean = row.iter().sum::<f64>() / N_JOINTS as f64;
-            let dst = &mut out.key_pose_torque[i * COLUMNS..(i + 1) * COLUMNS];
+            let dst = &mut out.key_pose_torque[i * columns..(i + 1) * columns];
             dst[..N_JOINTS].copy_from_slice(row);
             // The physical columns act on every joint: their local reward is the pose's mean.
             dst[N_JOINTS..].fill(mean);
+        }
+        if self.space.free_speed.is_some() {
+            // Per metre (module docs): Υ and the local rewards it is made of alike.
+            let k = self.space.per_metre(x);
+            out.upsilon *= k;
+            out.key_pose_zmp_error.iter_mut().for_each(|v| *v *= k);
+            out.key_pose_torque.iter_mut().for_each(|v| *v *= k);
         }
     }
 }
@@ -527,6 +619,74 @@ mod tests {
         ev.evaluate(&vec![0.0; KEY_POSES * N_JOINTS], &mut e0);
         assert_eq!(e.upsilon.to_bits(), e0.upsilon.to_bits());
         assert_eq!(e.feasible, e0.feasible);
+    }
+
+    /// A fixed-speed genome `x` (12 columns) laid out for the free-speed space, speed `u`.
+    fn with_speed_column(x: &[f64], u: f64) -> Vec<f64> {
+        let mut y = Vec::new();
+        for pose in x.chunks(COLUMNS) {
+            y.extend_from_slice(pose);
+            y.push(0.0);
+        }
+        y[SPEED_INDEX] = u;
+        y
+    }
+
+    #[test]
+    fn a_free_speed_is_a_gene_and_its_cost_is_per_metre() {
+        let fixed = space();
+        let free = space().with_free_speed(0.05, 0.13);
+        assert_eq!(
+            (fixed.columns(), free.columns()),
+            (COLUMNS, FREE_SPEED_COLUMNS)
+        );
+        for g in Gene::ALL {
+            assert_eq!(fixed.index(g), g.index());
+            let x: Vec<f64> = (0..KEY_POSES * COLUMNS)
+                .map(|k| if k == g.index() { 0.7 } else { 0.0 })
+                .collect();
+            assert!((free.physical(&with_speed_column(&x, 0.0)) == fixed.physical(&x)));
+        }
+        // Off the defaults in every coordinate but the speed: the same plan, the same Υ.
+        let x: Vec<f64> = (0..KEY_POSES * COLUMNS)
+            .map(|i| 0.1 * ((i * 7) % 5) as f64 - 0.2)
+            .collect();
+        let score = |space: &GenomeSpace, x: &[f64]| {
+            let mut e = Evaluation::new(KEY_POSES, space.columns());
+            GenomeProblem::new(space.clone()).evaluate(x, &mut e);
+            e
+        };
+        let at_nominal = score(&free, &with_speed_column(&x, 0.0));
+        let e = score(&fixed, &x);
+        assert_eq!(at_nominal.upsilon.to_bits(), e.upsilon.to_bits());
+        // At u = 0.5 of the upper side, 0.115 m/s: the fixed-speed gait at that speed, its Υ
+        // times 0.10 / 0.115 (per metre), and the local rewards alike.
+        let y = with_speed_column(&x, 0.5);
+        let v = free.speed_of(&y);
+        assert!((v - 0.115).abs() < 1e-12, "{v}");
+        let fast = score(&free, &y);
+        let reference = score(&fixed.clone().with_speed(v), &x);
+        let k = fixed.speed() / v;
+        assert!((fast.upsilon - k * reference.upsilon).abs() < 1e-12 * reference.upsilon);
+        assert!(fast.upsilon < reference.upsilon);
+        for (a, b) in fast
+            .key_pose_zmp_error
+            .iter()
+            .zip(&reference.key_pose_zmp_error)
+        {
+            assert!((a - k * b).abs() <= 1e-12 * b.abs());
+        }
+        assert_eq!(fast.key_pose_torque.len(), KEY_POSES * FREE_SPEED_COLUMNS);
+        // Too fast for the legs: the speed is named.
+        let mut z = with_speed_column(&vec![0.0; KEY_POSES * COLUMNS], 0.0);
+        let far = space().with_free_speed(0.05, 0.30);
+        z[SPEED_INDEX] = 1.0;
+        match far.plan(&z) {
+            Err(GenomeError::Plan { parameter, .. }) => assert_eq!(parameter, "speed"),
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        // A 36-coordinate vector is the wrong shape for the free space.
+        assert!(matches!(free.plan(&x), Err(GenomeError::BadVector { .. })));
     }
 
     #[test]

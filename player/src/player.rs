@@ -571,7 +571,8 @@ impl<'t, const N: usize> Player<'t, N> {
                     let last = self.timeline.strides().unwrap_or(u32::MAX);
                     if self.state == State::FinishingStep && self.stride_index >= last {
                         // The last stride's closing sample 0 is the stop segment's time 0:
-                        // carry the remainder into its units (as from the start segment).
+                        // carry the whole samples and the remainder past it into the stop's
+                        // units (`Phase::carried`, as from the start segment).
                         // Past the stop's last sample (k = m) is standing.
                         let m = self.stop.map_or(1, |s| s.sample_count());
                         let unit_p = self.stop.map_or(1, |s| Self::unit(&s));

@@ -54,6 +54,15 @@ pub fn run(args: &LearnArgs) -> ExitCode {
                     1e3 * f(n, "max_zmp_error"),
                     1e3 * f(l, "max_zmp_error"),
                 );
+                if let Some(speed) = m["genome"]["speed"]["u"]
+                    .as_f64()
+                    .and(m["genome"]["speed"]["learned"].as_f64())
+                {
+                    eprintln!(
+                        "learner learn: free speed: the learned gait walks at {speed:.3} m/s; \
+                         its Υ and mean Σ|τ| above are per metre, on the nominal speed's scale"
+                    );
+                }
             }
             let paths: String = out
                 .written

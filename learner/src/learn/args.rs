@@ -74,7 +74,8 @@ pub struct LearnArgs {
     #[arg(long, value_enum)]
     pub space: Option<super::SearchSpace>,
     /// Target walking speed of the genome, m/s or `nominal` (default: the robot file's, 0.10
-    /// m/s for the RE).
+    /// m/s for the RE), or `free`: the speed is a gene (range `genome.speed`, default
+    /// 0.05–0.13 m/s) and Υ is taken per metre.
     #[arg(long, allow_hyphen_values = true)]
     pub speed: Option<super::Speed>,
     /// Re-rank the K best distinct candidates by randomised MuJoCo trials (feature `sim`).
@@ -161,10 +162,14 @@ mod tests {
             e.starts_with("origin: `zero` needs `--space offsets`"),
             "{e}"
         );
-        let e = Cli::try_parse_from(["learn", "--speed", "free"])
+        assert_eq!(
+            parse(&["--speed", "free"]).resolve().unwrap().speed,
+            super::super::Speed::Free
+        );
+        let e = Cli::try_parse_from(["learn", "--speed", "fast"])
             .err()
             .unwrap();
-        assert!(e.to_string().contains("not implemented"), "{e}");
+        assert!(e.to_string().contains("`fast` is neither"), "{e}");
         assert_eq!(
             parse(&["--speed", "0.12"]).resolve().unwrap().speed,
             super::super::Speed::Fixed(0.12)

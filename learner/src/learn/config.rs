@@ -51,7 +51,8 @@ pub struct LearnConfig {
     /// What is searched: the gait genome (default) or the paper's 30 key-pose offsets.
     pub space: SearchSpace,
     /// Target walking speed of the genome: `"nominal"` (default, the robot file's step
-    /// length over its period), or a number in m/s.
+    /// length over its period), a number in m/s, or `"free"` (a gene over `genome.speed`,
+    /// Υ per metre).
     pub speed: Speed,
     /// Ranges of the genome's physical parameters and the offsets' scale cap.
     pub genome: GenomeConfig,
@@ -88,6 +89,9 @@ pub enum Speed {
     Nominal,
     /// This speed (m/s).
     Fixed(f64),
+    /// The speed is a gene (`genome.speed` is its range) and Υ is taken per metre
+    /// ([`crate::genome::GenomeSpace::with_free_speed`]).
+    Free,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -111,6 +115,7 @@ impl From<Speed> for SpeedRepr {
     fn from(s: Speed) -> Self {
         match s {
             Speed::Nominal => SpeedRepr::Word("nominal".into()),
+            Speed::Free => SpeedRepr::Word("free".into()),
             Speed::Fixed(v) => SpeedRepr::Number(v),
         }
     }
@@ -133,15 +138,11 @@ impl std::str::FromStr for Speed {
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim() {
             "nominal" => Ok(Speed::Nominal),
-            "free" => Err(
-                "speed: `free` (step length as a gene) is not implemented yet; give a speed in \
-                 m/s or `nominal`"
-                    .into(),
-            ),
+            "free" => Ok(Speed::Free),
             t => match t.parse::<f64>() {
                 Ok(v) => Speed::fixed(v),
                 Err(_) => Err(format!(
-                    "speed: `{t}` is neither a number of m/s nor `nominal`"
+                    "speed: `{t}` is neither a number of m/s, `nominal` nor `free`"
                 )),
             },
         }
@@ -167,6 +168,8 @@ pub struct GenomeConfig {
     pub swing_apex: [f64; 2],
     /// Swing-arc exponent `e` of `apex · (4τ(1 − τ))^e`.
     pub swing_exponent: [f64; 2],
+    /// Walking speed (m/s), searched with `speed = "free"` only.
+    pub speed: [f64; 2],
     /// Largest offset scale (rad): each key-pose offset's range is its measured single-offset
     /// feasible half-width, at most this.
     pub offset_scale_cap: f64,
@@ -183,6 +186,10 @@ impl Default for GenomeConfig {
             step_period: p(3),
             swing_apex: p(4),
             swing_exponent: p(5),
+            speed: [
+                crate::genome::DEFAULT_RE_SPEED_RANGE.0,
+                crate::genome::DEFAULT_RE_SPEED_RANGE.1,
+            ],
             offset_scale_cap: crate::genome::OFFSET_SCALE_CAP,
         }
     }
@@ -219,6 +226,12 @@ impl GenomeConfig {
                     "genome.{name}: need finite {min} < low ≤ high < {max} (found [{lo}, {hi}])"
                 )));
             }
+        }
+        let [lo, hi] = self.speed;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 1.0) {
+            return Err(ConfigError::Invalid(format!(
+                "genome.speed: need finite 0 < low ≤ high ≤ 1 m/s (found [{lo}, {hi}])"
+            )));
         }
         let c = self.offset_scale_cap;
         if !(c.is_finite() && c > 0.0 && c <= 1.0) {
@@ -439,6 +452,13 @@ impl LearnConfig {
                     .into(),
             ));
         }
+        if self.space == SearchSpace::Offsets && self.speed != Speed::Nominal {
+            return Err(ConfigError::Invalid(
+                "speed: only the genome space sets a speed (`--space offsets` keeps the robot \
+                 file's step length and period)"
+                    .into(),
+            ));
+        }
         self.genome.check()?;
         if self.threads == 0 || self.threads > 256 {
             return Err(ConfigError::Invalid(format!(
@@ -566,6 +586,14 @@ mod tests {
             ..LearnConfig::default()
         };
         assert!(c.solver().unwrap_err().to_string().starts_with("threads"));
+        // A speed other than the nominal is the genome's; the offsets space refuses it.
+        let c = LearnConfig::from_toml_str("space = \"offsets\"\nspeed = \"free\"\n").unwrap();
+        assert_eq!(c.speed, Speed::Free);
+        assert!(c.solver().unwrap_err().to_string().starts_with("speed"));
+        let c = LearnConfig::from_toml_str("speed = 0.12\n[genome]\nspeed = [0.2, 0.1]\n").unwrap();
+        let e = c.solver().unwrap_err().to_string();
+        assert!(e.starts_with("genome.speed"), "{e}");
+        assert!(LearnConfig::default().threads >= 1);
     }
 
     #[test]

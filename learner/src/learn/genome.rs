@@ -87,11 +87,17 @@ pub fn genome_space(model: BipedModel, config: &LearnConfig) -> Result<GenomeSpa
             model.description.name
         ))
     })?;
+    Ok(space_of(model, config, scales))
+}
+
+/// The genome space of `config` for `model` with offset scales `scales`: ranges and speed.
+fn space_of(model: BipedModel, config: &LearnConfig, scales: Vec<f64>) -> GenomeSpace {
     let space = GenomeSpace::new(model, config.genome.ranges(), scales);
-    Ok(match config.speed {
+    match config.speed {
         Speed::Nominal => space,
         Speed::Fixed(v) => space.with_speed(v),
-    })
+        Speed::Free => space.with_free_speed(config.genome.speed[0], config.genome.speed[1]),
+    }
 }
 
 /// The robot whose gait genome `x` of a genome run with settings `config` plans: `model` with
@@ -105,7 +111,9 @@ pub fn learned_model(
     config: &LearnConfig,
     x: &[f64],
 ) -> Result<BipedModel, ConfigError> {
-    let n = KEY_POSES * crate::genome::COLUMNS;
+    config.genome.check()?;
+    let space = space_of(model, config, vec![0.0; KEY_POSES * N_JOINTS]);
+    let n = space.dimension();
     if x.len() != n || x.iter().any(|v| !v.is_finite()) {
         return Err(ConfigError::Invalid(format!(
             "best_params: a genome has {n} finite coordinates, found {} ({} non-finite)",
@@ -113,16 +121,6 @@ pub fn learned_model(
             x.iter().filter(|v| !v.is_finite()).count()
         )));
     }
-    config.genome.check()?;
-    let space = GenomeSpace::new(
-        model,
-        config.genome.ranges(),
-        vec![0.0; KEY_POSES * N_JOINTS],
-    );
-    let space = match config.speed {
-        Speed::Nominal => space,
-        Speed::Fixed(v) => space.with_speed(v),
-    };
     Ok(space.configure(x).0)
 }
 
@@ -143,7 +141,7 @@ fn physical_json(space: &GenomeSpace, x: &[f64], p: &Physical, d: &Physical) -> 
             json!({
                 "learned": value(p, g),
                 "default": value(d, g),
-                "u": x[g.index()],
+                "u": x[space.index(g)],
                 "range": [r.low, r.high],
             }),
         );
@@ -152,6 +150,16 @@ fn physical_json(space: &GenomeSpace, x: &[f64], p: &Physical, d: &Physical) -> 
         "step_length".into(),
         json!({ "learned": p.step_length, "default": d.step_length }),
     );
+    let speed = match space.free_speed() {
+        Some(r) => json!({
+            "learned": p.speed,
+            "default": d.speed,
+            "u": x[crate::genome::SPEED_INDEX],
+            "range": [r.low, r.high],
+        }),
+        None => json!({ "learned": p.speed, "default": d.speed }),
+    };
+    m.insert("speed".into(), speed);
     m.into()
 }
 
@@ -188,7 +196,12 @@ pub fn genome_artifacts(
             .map_or(("none", 0.0), |(n, v)| (*n, v));
         format!("{e} (its worst constraint: {worst}, margin {value:.3e})")
     })?;
-    let learned = GaitFigures::of(&ev);
+    // With a free speed the learned gait's cost figures are per metre on the nominal speed's
+    // scale (`GenomeSpace::per_metre`, what was searched); the nominal's factor is 1.
+    let per_metre = space.per_metre(x);
+    let mut learned = GaitFigures::of(&ev);
+    learned.upsilon *= per_metre;
+    learned.mean_torque_sum *= per_metre;
     let before = GaitFigures::of(nominal);
     let (ticks, joint, sample) = largest_table_difference(ev.model(), ev.table(), nominal.table());
     let p = space.physical(x);
@@ -203,6 +216,7 @@ pub fn genome_artifacts(
         "written_params": x,
         "nominal": before,
         "learned": learned,
+        "per_metre": per_metre,
         "change_vs_nominal": {
             "upsilon": learned.upsilon / before.upsilon - 1.0,
             "mean_torque_sum": learned.mean_torque_sum / before.mean_torque_sum - 1.0,
@@ -225,8 +239,8 @@ pub fn learn_genome(
     config: &LearnConfig,
     control: &RunControl,
 ) -> Result<LearnOutcome, LearnError> {
-    config.check_sizes(KEY_POSES, crate::genome::COLUMNS)?;
     let space = genome_space(model, config)?;
+    config.check_sizes(KEY_POSES, space.columns())?;
     let problem = GenomeProblem::new(space.clone());
     // The nominal gait scored by the same evaluator: the report's reference.
     let (mut nominal, _) = crate::planner::nominal_evaluator(space.model().clone())
@@ -240,8 +254,8 @@ pub fn learn_genome(
     // randomised worlds as the nominal one (ties go to the learned gait, best Υ first): a
     // team flashing the result never gets a gait the simulator found less robust.
     let nominal_candidate: Candidate = {
-        let zero = vec![0.0; KEY_POSES * crate::genome::COLUMNS];
-        let mut e0 = Evaluation::new(KEY_POSES, crate::genome::COLUMNS);
+        let zero = vec![0.0; space.dimension()];
+        let mut e0 = Evaluation::new(KEY_POSES, space.columns());
         problem.clone().evaluate(&zero, &mut e0);
         (zero, e0)
     };
