@@ -192,21 +192,57 @@ fn a_closed_stdout_ends_eval_quietly_with_success() {
 
 /// A genome table has its own step period: `report` lays its walk out from the run report
 /// beside it (found by the table's CRC-32), refuses it without one, naming `--run`, and refuses
-/// a `--run` that belongs to another table.
+/// a `--run` that belongs to another table. A run too short to beat the nominal gait writes
+/// the nominal gait, and says so.
 #[test]
 fn report_reads_a_genome_tables_gait_from_its_run_report() {
     // Its own folder: the other tests remove theirs when they end.
     let d = std::env::temp_dir().join(format!("hostile-cli-genome-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let (code, err) = run(&["learn", "--max-iters", "3", "--quiet", "-o", "run"], &d);
+    let (code, err) = run(&["learn", "--max-iters", "3", "--quiet", "-o", "short"], &d);
     assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("no learned gait beats the nominal gait"),
+        "{err}"
+    );
+    let short = std::fs::read(d.join("short/gait_table.postcard")).unwrap();
+    assert_eq!(
+        shared::decode(&short).unwrap().stride.duration_us,
+        1_600_000
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("short/run_report.json")).unwrap()).unwrap();
+    assert_eq!(report["margins"]["wrote_nominal"], true);
+    assert!(report["margins"]["written_params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|v| v.as_f64() == Some(0.0)));
+    // About 60 iterations beat the nominal gait (seed 5: at 60).
+    let (code, err) = run(
+        &[
+            "learn",
+            "--seed",
+            "5",
+            "--max-iters",
+            "60",
+            "--quiet",
+            "-o",
+            "run",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("no learned gait"), "{err}");
     let walk = |table: &str, extra: &[&str]| {
         let mut args = vec!["report", "--table", table, "--walk", "--rate", "100"];
         args.extend_from_slice(extra);
         args.extend_from_slice(&["--csv", "walk.csv"]);
         run(&args, &d)
     };
+    let (code, err) = walk("short/gait_table.postcard", &[]);
+    assert_eq!(code, 0, "{err}");
     let (code, err) = walk("run/gait_table.postcard", &[]);
     assert_eq!(code, 0, "{err}");
     let csv = std::fs::read_to_string(d.join("walk.csv")).unwrap();

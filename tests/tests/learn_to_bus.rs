@@ -35,8 +35,7 @@ fn a_short_learn_run_plays_on_the_virtual_bus() {
         max_iters: 20,
         output: out.clone(),
         // The offsets space: its table keeps the robot file's step period (0.8 s, whole 10 ms
-        // ticks), which this test's reference needs; a genome table has its own period, and
-        // `report --walk` refuses it (the table does not carry the genome's gait layout).
+        // ticks), which this test's reference needs (a genome table has its own period).
         space: learner::learn::SearchSpace::Offsets,
         ..LearnConfig::default()
     };

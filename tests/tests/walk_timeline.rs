@@ -80,36 +80,30 @@ fn learn_table(samples_per_step: Option<usize>) -> Vec<u8> {
     bytes
 }
 
-/// A table of the default main job's search space, the gait genome (a real, short `learn`
-/// run), and the robot its run report says it was learned for: the robot file with the
-/// genome's gait settings, read back from `run_report.json` as `learner report` reads it.
-fn learn_genome_table() -> (Vec<u8>, BipedModel) {
-    let out = std::env::temp_dir().join(format!("re-gait-walk-genome-{}", std::process::id()));
-    let config = LearnConfig {
-        seed: 7,
-        max_iters: 4,
-        output: out.join("run"),
-        ..LearnConfig::default()
-    };
+/// A table of the default main job's search space, the gait genome, written by the learner's
+/// genome table writer (`learn::genome::genome_artifacts`, what `learn` publishes) for a genome
+/// off the nominal in its physical settings, and the robot a run report of it gives back
+/// (`learn::genome::learned_model`, what `learner report` uses). (A short `learn` run writes
+/// the nominal gait: the search needs about 60 iterations to beat it.)
+fn genome_table() -> (Vec<u8>, BipedModel) {
+    use learner::genome::Gene;
+    let config = LearnConfig::default();
     assert_eq!(config.space, learner::learn::SearchSpace::Genome);
-    let control = RunControl {
-        progress: false,
-        interrupt: None,
-    };
-    learn_robot(&config, &control).expect("a short genome learn run succeeds");
-    let bytes = std::fs::read(out.join("run").join(learner::learn::TABLE_FILE)).unwrap();
-    let run: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(out.join("run").join(learner::learn::REPORT_FILE)).unwrap(),
-    )
-    .unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    let crc = u32::from_le_bytes(*bytes.last_chunk::<4>().unwrap());
-    assert_eq!(run["table_crc32"], format!("{crc:#010x}"));
-    let config: LearnConfig = serde_json::from_value(run["config"].clone()).unwrap();
-    let x: Vec<f64> = serde_json::from_value(run["best_params"].clone()).unwrap();
+    let space = learner::learn::genome::genome_space(BipedModel::default_re(), &config).unwrap();
+    let (nominal, _) = learner::planner::nominal_evaluator(BipedModel::default_re()).unwrap();
+    let mut x = vec![0.0; space.dimension()];
+    for (gene, u) in [
+        (Gene::StepPeriod, 0.3),
+        (Gene::DoubleSupport, 0.4),
+        (Gene::FootSpacing, -0.3),
+        (Gene::ComHeight, 0.3),
+    ] {
+        x[space.index(gene)] = u;
+    }
+    let (artifacts, _) = learner::learn::genome::genome_artifacts(&space, &nominal, &x, 7).unwrap();
     let model =
         learner::learn::genome::learned_model(BipedModel::default_re(), &config, &x).unwrap();
-    (bytes, model)
+    (artifacts.table, model)
 }
 
 /// The learned table's bytes for the default robot (one learn run per test binary).
@@ -180,7 +174,7 @@ fn the_player_plays_the_walk_report_between_samples_too() {
 
 #[test]
 fn the_player_plays_a_learned_genome_walk_as_its_run_report_lays_it_out() {
-    let (bytes, model) = learn_genome_table();
+    let (bytes, model) = genome_table();
     let table = shared::decode(&bytes).unwrap();
     // The genome chose its own step period: the robot file's layout does not fit the table,
     // and the report says so rather than lay the walk out wrongly.

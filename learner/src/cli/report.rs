@@ -154,6 +154,8 @@ struct RunRecord {
     config: crate::learn::LearnConfig,
     table_crc32: String,
     best_params: Vec<f64>,
+    #[serde(default)]
+    margins: serde_json::Value,
 }
 
 /// The robot the table at `path` (`bytes`) was learned for: `model` itself, or, for a table a
@@ -205,7 +207,12 @@ fn table_model(
     if run.config.space != crate::learn::SearchSpace::Genome {
         return Ok(model);
     }
-    crate::learn::genome::learned_model(model, &run.config, &run.best_params).map_err(|e| named(&e))
+    // The genome of the written table: `--robust` or a run that did not beat the nominal gait
+    // writes another candidate than the best (`margins.written_params`).
+    let written: Option<Vec<f64>> =
+        serde_json::from_value(run.margins["written_params"].clone()).ok();
+    let x = written.as_deref().unwrap_or(&run.best_params);
+    crate::learn::genome::learned_model(model, &run.config, x).map_err(|e| named(&e))
 }
 
 /// An output path that cannot be written whole later (a folder, or in a folder that does not

@@ -289,6 +289,27 @@ pub fn learn_genome(
                     .unwrap_or("no candidate")
             ));
         }
+        // A learned gait is written only when it beats the nominal gait under the search's
+        // own objective (feasible, lower Υ): a short or interrupted run that found nothing
+        // better writes the nominal gait, and says so (`--robust` decides by simulation).
+        let nominal_wins = robust == 0
+            && nominal_candidate.1.feasible
+            && !(usable[0].0 .1.feasible && usable[0].0 .1.upsilon < nominal_candidate.1.upsilon);
+        if nominal_wins {
+            eprintln!(
+                "learner learn: no learned gait beats the nominal gait (best Υ {:.4}{}, the \
+                 nominal's {:.4}); writing the nominal gait (more iterations may find one)",
+                usable[0].0 .1.upsilon,
+                if usable[0].0 .1.feasible {
+                    ""
+                } else {
+                    ", infeasible"
+                },
+                nominal_candidate.1.upsilon
+            );
+            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            usable = vec![(nominal_candidate.clone(), a)];
+        }
         let learned = usable.len();
         if robust > 0 {
             let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
@@ -313,6 +334,7 @@ pub fn learn_genome(
             }
             m.insert("simulation".into(), simulation);
             m.insert("passed_over".into(), json!(skipped));
+            m.insert("wrote_nominal".into(), json!(nominal_wins || chose_nominal));
         }
         Ok(artifacts)
     };
