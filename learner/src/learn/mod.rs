@@ -29,8 +29,9 @@ mod robot;
 
 pub use args::LearnArgs;
 pub use config::{
-    candidate_bytes, model_bytes, ConfigError, EdaSqConfig, GenomeConfig, LearnConfig, SearchSpace,
-    Speed, DEFAULT_GENOME_DELTA_W, DEFAULT_RE_DELTA_W, MEMORY_BUDGET_BYTES,
+    candidate_bytes, default_threads, model_bytes, ConfigError, EdaSqConfig, GenomeConfig,
+    LearnConfig, SearchSpace, Speed, DEFAULT_GENOME_DELTA_W, DEFAULT_RE_DELTA_W,
+    MEMORY_BUDGET_BYTES,
 };
 pub use robot::learn_robot;
 
