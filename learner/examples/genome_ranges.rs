@@ -9,6 +9,24 @@ use learner::genome::{Gene, GenomeProblem, GenomeSpace, COLUMNS, KEY_POSES};
 use learner::model::BipedModel;
 use learner::problem::{Evaluation, Problem};
 
+/// One point of a sweep: `v` (the swept value) and whether genome `x` plans, its Υ, feasibility
+/// and the planner's final ZMP tracking error.
+fn print_point(v: f64, problem: &mut GenomeProblem, x: &[f64], e: &mut Evaluation) {
+    match problem.space().plan(x) {
+        Err(err) => println!("  {v:.4}: {err}"),
+        Ok((_, gait)) => {
+            problem.evaluate(x, e);
+            println!(
+                "  {v:.4}: Υ {:.4} feasible {} violation {:.3e} zmp track {:.2} mm",
+                e.upsilon,
+                e.feasible,
+                e.violation,
+                1e3 * gait.zmp_error_per_pass.last().copied().unwrap_or(f64::NAN)
+            );
+        }
+    }
+}
+
 fn main() {
     let model = BipedModel::default_re();
     // Wide trial ranges, far beyond the defaults.
@@ -29,20 +47,7 @@ fn main() {
             let u = -1.0 + k as f64 / 10.0;
             let mut x = vec![0.0; KEY_POSES * COLUMNS];
             x[gene.index()] = u;
-            let v = space.range(gene).value(u);
-            match space.plan(&x) {
-                Err(err) => println!("  {v:.4}: {err}"),
-                Ok((_, gait)) => {
-                    problem.evaluate(&x, &mut e);
-                    println!(
-                        "  {v:.4}: Υ {:.4} feasible {} violation {:.3e} zmp track {:.2} mm",
-                        e.upsilon,
-                        e.feasible,
-                        e.violation,
-                        1e3 * gait.zmp_error_per_pass.last().copied().unwrap_or(f64::NAN)
-                    );
-                }
-            }
+            print_point(space.range(gene).value(u), &mut problem, &x, &mut e);
         }
     }
     // The walking speed of `--speed free`, alone (the default period, so the step length).
@@ -58,20 +63,7 @@ fn main() {
             continue;
         }
         let mut p = GenomeProblem::new(defaults.clone().with_speed(v));
-        let x = vec![0.0; KEY_POSES * COLUMNS];
-        match p.space().plan(&x) {
-            Err(err) => println!("  {v:.4}: {err}"),
-            Ok((_, gait)) => {
-                p.evaluate(&x, &mut e);
-                println!(
-                    "  {v:.4}: Υ {:.4} feasible {} violation {:.3e} zmp track {:.2} mm",
-                    e.upsilon,
-                    e.feasible,
-                    e.violation,
-                    1e3 * gait.zmp_error_per_pass.last().copied().unwrap_or(f64::NAN)
-                );
-            }
-        }
+        print_point(v, &mut p, &vec![0.0; KEY_POSES * COLUMNS], &mut e);
     }
     let scales = GenomeSpace::measure_offset_scales(&model, 0.05).unwrap();
     println!("offset half-widths (mrad), key pose major:");

@@ -83,6 +83,16 @@ impl GaitLayout {
         self.step_period / self.samples_per_step as f64
     }
 
+    /// Duration (µs) of a segment of `samples` table samples: what the table writer records.
+    pub fn duration_us(&self, samples: usize) -> u32 {
+        (samples as f64 * self.dt() * 1e6).round() as u32
+    }
+
+    /// Duration (µs) the table writer records for the stride.
+    pub fn stride_duration_us(&self) -> u32 {
+        self.duration_us(self.stride_samples())
+    }
+
     /// Number of key poses per step.
     pub fn key_pose_count(&self) -> usize {
         self.key_poses.len()

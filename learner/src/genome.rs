@@ -97,9 +97,14 @@ impl Gene {
 
     /// Index of the gene's coordinate in the genome vector.
     pub fn index(self) -> usize {
+        self.index_in(COLUMNS)
+    }
+
+    /// Index of the gene's coordinate in a genome of `columns` columns per key pose.
+    pub fn index_in(self, columns: usize) -> usize {
         let k = Gene::ALL.iter().position(|&g| g == self).unwrap_or(0);
         let (column, pose) = (N_JOINTS + k / KEY_POSES, k % KEY_POSES);
-        pose * COLUMNS + column
+        pose * columns + column
     }
 }
 
@@ -293,9 +298,7 @@ impl GenomeSpace {
     /// Index of `gene`'s coordinate in this space's vectors ([`Gene::index`] at a fixed
     /// speed).
     pub fn index(&self, gene: Gene) -> usize {
-        let k = Gene::ALL.iter().position(|&g| g == gene).unwrap_or(0);
-        let (column, pose) = (N_JOINTS + k / KEY_POSES, k % KEY_POSES);
-        pose * self.columns() + column
+        gene.index_in(self.columns())
     }
 
     /// Walking speed (m/s) of genome `x`: the target speed, or the free speed gene's value.

@@ -9,6 +9,7 @@ use heapless::Vec as HVec;
 use shared::{EncodeError, GaitTable, Provenance, SampleBlock, Segment};
 
 use crate::evaluator::Evaluator;
+use crate::gait::GaitLayout;
 use crate::model::{BipedModel, N_JOINTS};
 use crate::planner::{NominalGait, PlanConfig, PlanError};
 use crate::segments::{plan_segment, segment_for_stride, SegmentKind, SegmentPlan};
@@ -141,7 +142,7 @@ impl TableWriter {
             ),
             Origin::Zero => (None, None),
         };
-        let segment = |bytes| segment_of(bytes, dt);
+        let segment = |bytes| segment_of(bytes, &layout);
         let descriptors = model.description.joint_descriptors();
         let mut joints = HVec::new();
         for d in descriptors {
@@ -159,8 +160,8 @@ impl TableWriter {
             robot: &model.description.name,
             joints,
             stride: segment(&stride_bytes).expect("a whole number of samples"),
-            start: start_bytes.as_deref().and_then(|b| segment_of(b, dt)),
-            stop: stop_bytes.as_deref().and_then(|b| segment_of(b, dt)),
+            start: start_bytes.as_deref().and_then(|b| segment_of(b, &layout)),
+            stop: stop_bytes.as_deref().and_then(|b| segment_of(b, &layout)),
             key_poses,
             provenance: Provenance {
                 algorithm,
@@ -177,9 +178,9 @@ impl TableWriter {
     }
 }
 
-fn segment_of(bytes: &[u8], dt: f64) -> Option<Segment<'_>> {
+fn segment_of<'a>(bytes: &'a [u8], layout: &GaitLayout) -> Option<Segment<'a>> {
     let samples = SampleBlock::new(bytes, N_JOINTS)?;
-    let duration_us = (samples.sample_count() as f64 * dt * 1e6).round() as u32;
+    let duration_us = layout.duration_us(samples.sample_count());
     Some(Segment {
         duration_us,
         samples,

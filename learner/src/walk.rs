@@ -379,7 +379,7 @@ pub fn walk_report(
     }
     let layout = GaitLayout::from_model(model);
     let n = layout.stride_samples();
-    let period_us = (layout.step_period * 2.0 * 1e6).round() as u32;
+    let period_us = layout.stride_duration_us();
     if table.joints.len() != N_JOINTS
         || table.stride.sample_count() != n
         || table.stride.duration_us != period_us

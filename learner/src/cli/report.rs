@@ -169,9 +169,7 @@ fn table_model(
     bytes: &[u8],
     args: &ReportArgs,
 ) -> Result<crate::model::BipedModel, CliError> {
-    let crc = bytes
-        .last_chunk::<4>()
-        .map_or(0, |b| u32::from_le_bytes(*b));
+    let crc = crate::learn::table_crc32(bytes);
     let (run_path, explicit) = match &args.run {
         Some(p) => (p.clone(), true),
         None => {
@@ -194,10 +192,10 @@ fn table_model(
         Err(e) if explicit => return Err(named(&e)),
         Err(_) => return Ok(model),
     };
-    if run.table_crc32 != format!("{crc:#010x}") {
+    if run.table_crc32 != crc {
         if explicit {
             return Err(named(&format_args!(
-                "it belongs to the table with CRC-32 {}, not to {} ({crc:#010x})",
+                "it belongs to the table with CRC-32 {}, not to {} ({crc})",
                 run.table_crc32,
                 path.display()
             )));
@@ -272,7 +270,7 @@ fn stride(
 ) -> Result<Report, CliError> {
     if let Some((table, path)) = table {
         let n = ev.layout().stride_samples();
-        let period_us = (ev.layout().step_period * 2.0 * 1e6).round() as u32;
+        let period_us = ev.layout().stride_duration_us();
         if table.joints.len() != N_JOINTS
             || table.stride.sample_count() != n
             || table.stride.duration_us != period_us

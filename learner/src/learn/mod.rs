@@ -51,6 +51,14 @@ use crate::solver::{
 
 /// File name of the gait table in the output folder.
 pub const TABLE_FILE: &str = "gait_table.postcard";
+
+/// How a run report names its table (`table_crc32`): the table's CRC-32 trailer, as `0x` hex.
+pub fn table_crc32(table: &[u8]) -> String {
+    let crc = table
+        .last_chunk::<4>()
+        .map_or(0, |b| u32::from_le_bytes(*b));
+    format!("{crc:#010x}")
+}
 /// File name of the run report in the output folder.
 pub const REPORT_FILE: &str = "run_report.json";
 /// File name of the model snapshots in the output folder (only with `snapshot_at`): a JSON
@@ -292,10 +300,7 @@ where
             }
         }
     })?;
-    let crc = artifacts
-        .table
-        .last_chunk::<4>()
-        .map_or(0, |b| u32::from_le_bytes(*b));
+    let crc = table_crc32(&artifacts.table);
     let report = RunReport {
         algorithm: "EDA_S_Q",
         learner_version: env!("CARGO_PKG_VERSION"),
@@ -313,7 +318,7 @@ where
         best_upsilon: eval.upsilon,
         best_feasible: eval.feasible,
         best_violation: eval.violation,
-        table_crc32: format!("{crc:#010x}"),
+        table_crc32: crc,
         best_params: best.clone(),
         margins: artifacts.margins,
         history: state.history.clone(),
