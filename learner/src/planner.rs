@@ -36,9 +36,9 @@ pub enum PlanError {
         /// Thigh plus crus (m).
         available: f64,
     },
-    /// The start/stop duration leaves no time to shift the weight before the half step.
+    /// The start/stop duration leaves too little time to shift the weight before the half step.
     SegmentTooShort {
-        /// Shortest duration that works (s): one step plus one sample.
+        /// Shortest duration that works (s): [`crate::segments::shortest_half_step`].
         needed: f64,
         /// The robot file's `gait.start_stop_duration` (s).
         found: f64,

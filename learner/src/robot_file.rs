@@ -450,8 +450,8 @@ impl RobotDescription {
         positive("gait.start_stop_duration", s.start_stop_duration)?;
         // Sizes the table format fixes: a sample interval of at least 1 µs, a stride that fits
         // a u32 of microseconds, start and stop half steps of at most MAX_SAMPLES samples
-        // (the planner lays round(duration / Δt) of them) and at least one step plus one
-        // sample long (the weight shift before the half step).
+        // (the planner lays round(duration / Δt) of them) and at least one step plus the
+        // weight shift before the half step long.
         // The table's sample interval: the stride and both half steps are laid at
         // gait.table_samples_per_step samples per step.
         let dt = s.step_period / m as f64;
@@ -467,15 +467,18 @@ impl RobotDescription {
                 ),
             ));
         }
-        // The stop segment holds round(duration / Δt) samples plus its repeated final one.
-        let (shortest, longest) = (s.step_period + dt, (MAX_SAMPLES as f64 - 0.5) * dt);
+        // The stop segment holds round(duration / Δt) samples plus its repeated final one; the
+        // weight shift before the half step lasts at least one LIPM time constant.
+        let shortest = crate::segments::shortest_half_step(s.step_period, dt, s.com_height);
+        let longest = (MAX_SAMPLES as f64 - 0.5) * dt;
         if !(s.start_stop_duration >= shortest && s.start_stop_duration < longest) {
             return Err(invalid(
                 "gait.start_stop_duration",
                 format!(
-                    "must be at least one step plus one sample ({shortest} s) and below \
-                     {longest} s (a half step holds at most {MAX_SAMPLES} samples of \
-                     {dt} s, the stop one of them its repeated final pose) (found {})",
+                    "must be at least one step plus a weight shift of the LIPM time constant \
+                     √(com_height/g) ({shortest} s) and below {longest} s (a half step holds at \
+                     most {MAX_SAMPLES} samples of {dt} s, the stop one of them its repeated \
+                     final pose) (found {})",
                     s.start_stop_duration
                 ),
             ));
@@ -674,11 +677,13 @@ mod tests {
     fn sizes_are_bounded_by_the_table_format() {
         // Bounds from the format's constants: Δt = step_period / table_samples_per_step; a
         // stop half step holds round(d / Δt) + 1 ≤ MAX_SAMPLES samples, so d < (MAX − 0.5)·Δt;
-        // a half step needs at least one step plus one sample.
+        // a half step needs at least one step plus the weight shift's LIPM time constant
+        // √(z_c/g) (0.1195 s at the default 0.14 m).
         let g = RobotDescription::default_re().gait;
         let dt = g.step_period / g.table_samples_per_step as f64;
         let longest = (MAX_SAMPLES as f64 - 0.5) * dt;
-        let shortest = g.step_period + dt;
+        let shortest = g.step_period + (g.com_height / 9.81).sqrt();
+        assert!((shortest - 0.9195).abs() < 1e-4, "{shortest}");
         let dur = |v: f64| {
             with(|t| {
                 t.replace(

@@ -117,6 +117,20 @@ fn lipm_least_squares(p: &[f64], ends: [f64; 4], omega_h: f64) -> Vec<f64> {
     c
 }
 
+/// Shortest start/stop half step (s) for a step of `step_period` s, table samples `sample_interval`
+/// s apart and a planned centre of mass `com_height` m high: one step plus a weight shift of at
+/// least one sample and at least the LIPM time constant `1/ω = √(z_c/g)`.
+///
+/// The LIPM (paper's (2)–(3)) moves the centre of mass towards a shifted ZMP with time constant
+/// `1/ω`; a weight shift shorter than that asks the centre of mass to jump sideways, and the
+/// start segment's inverse kinematics answers with extreme hip angles. Measured on the default
+/// robot (`1/ω` = 0.119 s): start/stop durations of 0.804–0.880 s (weight shifts of 4–80 ms) put
+/// the stance hip pitch past its ±1.6 rad limit, 0.884 s and longer plan within the limits. The
+/// robot file's validation and [`plan_segment`] use this one bound.
+pub fn shortest_half_step(step_period: f64, sample_interval: f64, com_height: f64) -> f64 {
+    step_period + sample_interval.max((com_height / GRAVITY).sqrt())
+}
+
 /// Plans the nominal start or stop segment joining `stride` (planned with `cfg`).
 pub fn plan_segment(
     model: &BipedModel,
@@ -132,9 +146,10 @@ pub fn plan_segment(
     let n = n_samples * cfg.sub;
     let t_ss = layout.heel_strike as f64 * dt;
     let t_ds = cfg.step_period - t_ss;
-    if total < cfg.step_period + dt {
+    let needed = shortest_half_step(cfg.step_period, dt, cfg.com_height);
+    if total < needed {
         return Err(PlanError::SegmentTooShort {
-            needed: cfg.step_period + dt,
+            needed,
             found: total,
         });
     }

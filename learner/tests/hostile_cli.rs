@@ -71,7 +71,8 @@ fn hostile_inputs_are_named_errors_with_the_contracts_exit_code() {
     let g = learner::robot_file::RobotDescription::default_re().gait;
     let longest = (MAX_SAMPLES as f64 - 0.5) * g.step_period / g.table_samples_per_step as f64;
     let samples_named = format!("{MAX_SAMPLES} samples");
-    let (ssd_huge, ssd_1e3, ssd_100, ssd_4, ssd_bound) = (
+    let (ssd_short, ssd_huge, ssd_1e3, ssd_100, ssd_4, ssd_bound) = (
+        ssd("0.85"),
         ssd("1e300"),
         ssd("1e3"),
         ssd("100"),
@@ -137,6 +138,9 @@ fn hostile_inputs_are_named_errors_with_the_contracts_exit_code() {
         (vec!["learn", "--max-iters", "18446744073709551615"], 2, "max_iters"),
         (vec!["learn", "--seed", "-1"], 2, "--seed"),
         (vec!["learn", "--threshold", "-inf"], 2, "threshold"),
+        // A 50 ms weight shift: the start segment's hip pitch would pass its limit, and the
+        // table writer used to refuse what validation had accepted (segments::shortest_half_step).
+        (vec!["learn", "--robot", &ssd_short], 2, "LIPM time constant"),
         (vec!["learn", "--robot", &ssd_huge], 2, "gait.start_stop_duration"),
         (vec!["learn", "--robot", &ssd_1e3], 2, "gait.start_stop_duration"),
         (vec!["learn", "--robot", &ssd_100], 2, "gait.start_stop_duration"),

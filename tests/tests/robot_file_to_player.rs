@@ -193,3 +193,33 @@ fn edits_within_the_bounds_are_accepted_and_played() {
         assert!(Player::<'_, 32>::new(&table, config).is_ok(), "{edits:?}");
     }
 }
+
+#[test]
+fn the_shortest_accepted_start_stop_duration_plans_within_the_joint_limits() {
+    // The proptest once drew 0.807 s, which validation accepted (one step plus one sample) and
+    // the table writer refused (start segment hip pitch −1.604 rad past −1.6). The bound is now
+    // one step plus the LIPM time constant √(z_c/g); durations at and just above it, and the
+    // ones that used to break the limit just below it, are checked here without luck.
+    let g = RobotDescription::default_re().gait;
+    let dt = g.step_period / g.table_samples_per_step as f64;
+    let shortest = learner::segments::shortest_half_step(g.step_period, dt, g.com_height);
+    assert!((shortest - (0.8 + (0.14f64 / 9.81).sqrt())).abs() < 1e-12);
+    for d in [shortest, shortest + 0.5 * dt, shortest + 0.013, 1.0] {
+        let text = DEFAULT_ROBOT_TOML.replace(
+            "start_stop_duration = 1.2",
+            &format!("start_stop_duration = {d:?}"),
+        );
+        let model = BipedModel::new(RobotDescription::from_toml(&text).unwrap()).unwrap();
+        let bytes = gait_table_bytes(model, Origin::Nominal, &[0.0; 30], "t", 1)
+            .unwrap_or_else(|e| panic!("start_stop_duration {d}: {e}"));
+        shared::decode(&bytes).unwrap();
+    }
+    for d in [0.807, 0.85, 0.88, shortest - 1e-9] {
+        let text = DEFAULT_ROBOT_TOML.replace(
+            "start_stop_duration = 1.2",
+            &format!("start_stop_duration = {d:?}"),
+        );
+        let e = RobotDescription::from_toml(&text).unwrap_err();
+        assert!(e.to_string().contains("LIPM time constant"), "{d}: {e}");
+    }
+}
