@@ -263,7 +263,7 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
     let (code, err) = walk("alone.postcard", &[]);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("1600000 µs") && err.contains("--run FILE"),
+        err.contains("written by a genome run") && err.contains("--run FILE"),
         "{err}"
     );
     let (code, err) = walk("alone.postcard", &["--run", "run/run_report.json"]);
@@ -281,6 +281,37 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
     assert!(
         err.contains("run report other.json") && err.contains("belongs to the table"),
         "{err}"
+    );
+    // A genome table at the robot file's own period (only its double support and foot
+    // spacing differ) is refused alone too, by the stride report as well: the period is not
+    // what tells a genome table (the provenance is), and the robot file's support phases and
+    // foot places would be the wrong ones for it.
+    let model = learner::model::BipedModel::default_re();
+    let space = learner::learn::genome::genome_space(model.clone(), &Default::default()).unwrap();
+    let (nominal, _) = learner::planner::nominal_evaluator(model).unwrap();
+    let mut x = vec![0.0; space.dimension()];
+    x[learner::genome::Gene::DoubleSupport.index()] = 0.5;
+    x[learner::genome::Gene::FootSpacing.index()] = -0.5;
+    let (a, _) = learner::learn::genome::genome_artifacts(&space, &nominal, &x, 1).unwrap();
+    let t = shared::decode(&a.table).unwrap();
+    assert_eq!(t.stride.duration_us, 1_600_000, "the robot file's period");
+    assert_eq!(
+        t.provenance.algorithm,
+        learner::learn::genome::GENOME_ALGORITHM
+    );
+    std::fs::write(d.join("same_period.postcard"), &a.table).unwrap();
+    let (code, err) = walk("same_period.postcard", &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("written by a genome run"), "{err}");
+    let (code, err) = run(&["report", "--table", "same_period.postcard"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("written by a genome run"), "{err}");
+    // The zero genome is the robot file's own gait: written as `nominal`, reported alone.
+    let (a, _) =
+        learner::learn::genome::genome_artifacts(&space, &nominal, &vec![0.0; x.len()], 1).unwrap();
+    assert_eq!(
+        shared::decode(&a.table).unwrap().provenance.algorithm,
+        "nominal"
     );
     let _ = std::fs::remove_dir_all(&d);
 }

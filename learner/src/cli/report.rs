@@ -95,7 +95,22 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
         _ => None,
     };
     let model = match (&args.table, &table_bytes) {
-        (Some(path), Some(bytes)) => table_model(model, path, bytes, args)?,
+        (Some(path), Some(bytes)) => {
+            let (model, from_run) = table_model(model, path, bytes, args)?;
+            let genome = table
+                .as_ref()
+                .is_some_and(|t| t.provenance.algorithm == crate::learn::genome::GENOME_ALGORITHM);
+            if genome && !from_run {
+                return Err(CliError::Input(format!(
+                    "gait table {}: it was written by a genome run (provenance `{}`), whose \
+                     step length, foot spacing and support phases the table does not store{}",
+                    path.display(),
+                    crate::learn::genome::GENOME_ALGORITHM,
+                    GENOME_HINT
+                )));
+            }
+            model
+        }
         _ => model,
     };
     let walk = table.as_ref().filter(|_| args.walk);
@@ -160,15 +175,16 @@ struct RunRecord {
 
 /// The robot the table at `path` (`bytes`) was learned for: `model` itself, or, for a table a
 /// genome run wrote, `model` with the run's learned gait settings
-/// ([`crate::learn::genome::learned_model`]), from `--run` or the run report beside the table.
-/// An explicit `--run` that belongs to another table (by CRC-32) is an error; a run report
-/// found beside the table that does not name it is ignored.
+/// ([`crate::learn::genome::learned_model`]), from `--run` or the run report beside the table;
+/// and whether a genome run's report laid it out. An explicit `--run` that belongs to another
+/// table (by CRC-32) is an error; a run report found beside the table that does not name it is
+/// ignored.
 fn table_model(
     model: crate::model::BipedModel,
     path: &std::path::Path,
     bytes: &[u8],
     args: &ReportArgs,
-) -> Result<crate::model::BipedModel, CliError> {
+) -> Result<(crate::model::BipedModel, bool), CliError> {
     let crc = crate::learn::table_crc32(bytes);
     let (run_path, explicit) = match &args.run {
         Some(p) => (p.clone(), true),
@@ -178,7 +194,7 @@ fn table_model(
                 .unwrap_or(std::path::Path::new(""))
                 .join(crate::learn::REPORT_FILE);
             if !beside.is_file() {
-                return Ok(model);
+                return Ok((model, false));
             }
             (beside, false)
         }
@@ -190,7 +206,7 @@ fn table_model(
     let run: RunRecord = match serde_json::from_slice(&run_bytes) {
         Ok(r) => r,
         Err(e) if explicit => return Err(named(&e)),
-        Err(_) => return Ok(model),
+        Err(_) => return Ok((model, false)),
     };
     if run.table_crc32 != crc {
         if explicit {
@@ -200,17 +216,19 @@ fn table_model(
                 path.display()
             )));
         }
-        return Ok(model);
+        return Ok((model, false));
     }
     if run.config.space != crate::learn::SearchSpace::Genome {
-        return Ok(model);
+        return Ok((model, false));
     }
     // The genome of the written table: `--robust` or a run that did not beat the nominal gait
     // writes another candidate than the best (`margins.written_params`).
     let written: Option<Vec<f64>> =
         serde_json::from_value(run.margins["written_params"].clone()).ok();
     let x = written.as_deref().unwrap_or(&run.best_params);
-    crate::learn::genome::learned_model(model, &run.config, x).map_err(|e| named(&e))
+    crate::learn::genome::learned_model(model, &run.config, x)
+        .map(|m| (m, true))
+        .map_err(|e| named(&e))
 }
 
 /// An output path that cannot be written whole later (a folder, or in a folder that does not

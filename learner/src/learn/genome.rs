@@ -14,6 +14,13 @@ use crate::table::{Origin, TableWriter};
 /// valid is written).
 pub const GENOME_CANDIDATES: usize = 16;
 
+/// The provenance `algorithm` of a table laid out with a learned genome (its own step length,
+/// foot spacing and support phases, which a table does not store): `learner report` lays such
+/// a table out only with its run report, and refuses it without one instead of reading it with
+/// the robot file's gait. The zero genome is the robot file's own gait and is written as
+/// `nominal`.
+pub const GENOME_ALGORITHM: &str = "EDA_S_Q genome";
+
 use super::{
     learn_choosing_among, Candidate, ConfigError, GaitArtifacts, LearnConfig, LearnError,
     LearnOutcome, RunControl, Speed,
@@ -185,7 +192,12 @@ pub fn genome_artifacts(
     space.offsets(x, &mut offsets);
     let mut writer = TableWriter::with_plan(model, &cfg, gait, Origin::Nominal)
         .map_err(|e| format!("genome parameter `step_period`: {e}"))?;
-    let table = writer.write(&offsets, "EDA_S_Q", seed);
+    let algorithm = if x.iter().all(|&u| u == 0.0) {
+        "nominal"
+    } else {
+        GENOME_ALGORITHM
+    };
+    let table = writer.write(&offsets, algorithm, seed);
     let ev = writer.evaluator().clone();
     let m = ev.margins();
     let table = table.map_err(|e| {
