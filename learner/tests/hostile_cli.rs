@@ -315,3 +315,60 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A search can concentrate where the stride just plans and the start and stop half steps do
+/// not (the legs' reach, a hip pitch limit): with α = 0.4, seed 2 and 110 iterations, none of
+/// the 16 best candidates gives a valid table. The run used to end with no table at all
+/// (exit 1); it writes the nominal gait now and says why. If a change to the search or the
+/// planner moves this run elsewhere, find another such run (`learn --alpha 0.4` or `0.5` over
+/// a few seeds) rather than dropping the test.
+#[test]
+fn a_run_whose_best_candidates_give_no_valid_table_writes_the_nominal_gait() {
+    let d = std::env::temp_dir().join(format!("hostile-cli-no-table-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let args = [
+        "learn",
+        "--alpha",
+        "0.4",
+        "--seed",
+        "2",
+        "--max-iters",
+        "110",
+        "--quiet",
+        "-o",
+        "run",
+    ];
+    let (code, err) = run(&args, &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("none of the 16 best candidates gives a valid table")
+            && err.contains("writing the nominal gait"),
+        "this run no longer reproduces the case (see the doc comment): {err}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("run/run_report.json")).unwrap()).unwrap();
+    let m = &report["margins"];
+    assert_eq!(m["no_valid_learned_table"], true);
+    assert_eq!(m["wrote_nominal"], true);
+    assert_eq!(m["passed_over"].as_array().unwrap().len(), 16);
+    assert_eq!(m["change_vs_nominal"]["upsilon"], 0.0);
+    let bytes = std::fs::read(d.join("run/gait_table.postcard")).unwrap();
+    let t = shared::decode(&bytes).unwrap();
+    assert_eq!(t.provenance.algorithm, "nominal");
+    assert_eq!(t.stride.duration_us, 1_600_000);
+    // The nominal gait's table, byte for byte but for the provenance's seed.
+    let model = learner::model::BipedModel::default_re();
+    let nominal = learner::table::gait_table_bytes(
+        model,
+        learner::table::Origin::Nominal,
+        &[0.0; 30],
+        "nominal",
+        2,
+    )
+    .unwrap();
+    let n = shared::decode(&nominal).unwrap();
+    assert_eq!(t.stride, n.stride);
+    assert_eq!((t.start, t.stop), (n.start, n.stop));
+    let _ = std::fs::remove_dir_all(&d);
+}

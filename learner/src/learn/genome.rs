@@ -291,20 +291,37 @@ pub fn learn_genome(
                 }
             }
         }
-        if usable.is_empty() {
-            return Err(format!(
-                "none of the {} best candidates gives a valid table; the best: {}",
-                candidates.len(),
-                skipped
-                    .first()
-                    .and_then(|s| s["reason"].as_str())
-                    .unwrap_or("no candidate")
-            ));
+        // None of the best candidates has valid start and stop half steps (a search that
+        // concentrated where the stride just plans, at the legs' reach or a joint limit, and
+        // the half steps need a little more): write the nominal gait rather than nothing, and
+        // say why.
+        let no_valid_table = usable.is_empty();
+        if no_valid_table {
+            let best = skipped
+                .first()
+                .and_then(|s| s["reason"].as_str())
+                .unwrap_or("no candidate")
+                .to_owned();
+            if !nominal_candidate.1.feasible {
+                return Err(format!(
+                    "none of the {} best candidates gives a valid table, and the nominal gait \
+                     is not feasible; the best: {best}",
+                    candidates.len()
+                ));
+            }
+            eprintln!(
+                "learner learn: none of the {} best candidates gives a valid table (the best: \
+                 {best}); writing the nominal gait (margins.passed_over has every reason)",
+                candidates.len()
+            );
+            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            usable.push((nominal_candidate.clone(), a));
         }
         // A learned gait is written only when it beats the nominal gait under the search's
         // own objective (feasible, lower Υ): a short or interrupted run that found nothing
         // better writes the nominal gait, and says so (`--robust` decides by simulation).
-        let nominal_wins = robust == 0
+        let nominal_wins = !no_valid_table
+            && robust == 0
             && nominal_candidate.1.feasible
             && !(usable[0].0 .1.feasible && usable[0].0 .1.upsilon < nominal_candidate.1.upsilon);
         if nominal_wins {
@@ -323,7 +340,7 @@ pub fn learn_genome(
             usable = vec![(nominal_candidate.clone(), a)];
         }
         let learned = usable.len();
-        if robust > 0 {
+        if robust > 0 && !no_valid_table {
             let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
             usable.push((nominal_candidate.clone(), a));
         }
@@ -340,13 +357,21 @@ pub fn learn_genome(
         if let serde_json::Value::Object(m) = &mut artifacts.margins {
             let mut simulation = chosen.1;
             if let serde_json::Value::Object(sim) = &mut simulation {
-                let index = if robust > 0 { Some(learned) } else { None };
+                let index = if robust > 0 && !no_valid_table {
+                    Some(learned)
+                } else {
+                    None
+                };
                 sim.insert("nominal_candidate".into(), json!(index));
                 sim.insert("chose_nominal".into(), json!(chose_nominal));
             }
             m.insert("simulation".into(), simulation);
             m.insert("passed_over".into(), json!(skipped));
-            m.insert("wrote_nominal".into(), json!(nominal_wins || chose_nominal));
+            m.insert(
+                "wrote_nominal".into(),
+                json!(nominal_wins || chose_nominal || no_valid_table),
+            );
+            m.insert("no_valid_learned_table".into(), json!(no_valid_table));
         }
         Ok(artifacts)
     };
