@@ -333,10 +333,29 @@ impl Evaluator {
     /// # Panics
     /// If `origin` does not have the stride's sample count.
     pub fn new(model: BipedModel, origin: Vec<[f64; N_JOINTS]>) -> Self {
+        Self::with_basis(model, origin, None)
+    }
+
+    /// [`Evaluator::new`], taking the offset basis from `basis` when it
+    /// [fits](OffsetBasis::fits) this model's layout (the same values [`OffsetBasis::new`]
+    /// would compute, so the same evaluation bit for bit) instead of computing it again: the
+    /// genome builds an evaluator per candidate, and the basis is about 4 % of a candidate's
+    /// cost.
+    ///
+    /// # Panics
+    /// If `origin` does not have the stride's sample count.
+    pub fn with_basis(
+        model: BipedModel,
+        origin: Vec<[f64; N_JOINTS]>,
+        basis: Option<&OffsetBasis>,
+    ) -> Self {
         let layout = GaitLayout::from_model(&model);
         let n = layout.stride_samples();
         assert_eq!(origin.len(), n, "origin must have {n} samples");
-        let basis = OffsetBasis::new(&layout);
+        let basis = match basis {
+            Some(b) if b.fits(&layout) => b.clone(),
+            _ => OffsetBasis::new(&layout),
+        };
         let grid = ConstraintGrid::new(&layout);
         let joint_min = core::array::from_fn(|j| model.joints[j].min);
         let joint_max = core::array::from_fn(|j| model.joints[j].max);
@@ -382,6 +401,11 @@ impl Evaluator {
     /// The model.
     pub fn model(&self) -> &BipedModel {
         &self.model
+    }
+
+    /// The offset spline's basis (reusable by [`Evaluator::with_basis`]).
+    pub fn offset_basis(&self) -> &OffsetBasis {
+        &self.basis
     }
 
     /// The sample layout.

@@ -143,6 +143,9 @@ impl GaitLayout {
 pub struct OffsetBasis {
     knots: usize,
     weights: Vec<f64>,
+    /// What the weights depend on: the stride's sample count and the key poses' sample
+    /// indices (the step period, the support phases and the geometry do not enter).
+    shape: (usize, Vec<usize>),
 }
 
 /// Evaluates the periodic cubic Hermite through `(t_n, y_n)` with parabola tangents at `t`.
@@ -207,7 +210,19 @@ impl OffsetBasis {
                 weights[k * knots + knot] = periodic_hermite(&t_knots, &unit, n as f64, k as f64);
             }
         }
-        Self { knots, weights }
+        Self {
+            knots,
+            weights,
+            shape: (n, layout.key_poses.clone()),
+        }
+    }
+
+    /// Whether this basis is the one [`OffsetBasis::new`] builds for `layout` (the same
+    /// values, bit for bit): true when the stride's sample count and the key poses are the
+    /// same. Genome candidates differ in period, support phases and geometry only, so one
+    /// basis serves them all.
+    pub fn fits(&self, layout: &GaitLayout) -> bool {
+        self.shape.0 == layout.stride_samples() && self.shape.1 == layout.key_poses
     }
 
     /// Number of knots (twice the key poses).

@@ -474,6 +474,8 @@ pub struct GenomeProblem {
     space: GenomeSpace,
     offsets: Vec<f64>,
     inner: Evaluation,
+    /// The offset basis of the last candidate's evaluator, reused while it fits.
+    basis: Option<crate::gait::OffsetBasis>,
 }
 
 impl GenomeProblem {
@@ -483,6 +485,7 @@ impl GenomeProblem {
             space,
             offsets: Vec::with_capacity(KEY_POSES * N_JOINTS),
             inner: Evaluation::new(KEY_POSES, N_JOINTS),
+            basis: None,
         }
     }
 
@@ -532,8 +535,11 @@ impl Problem for GenomeProblem {
             }
         };
         self.space.offsets(x, &mut self.offsets);
-        let mut ev = Evaluator::new(model, gait.samples);
+        let mut ev = Evaluator::with_basis(model, gait.samples, self.basis.as_ref());
         ev.evaluate(&self.offsets, &mut self.inner);
+        if !self.basis.as_ref().is_some_and(|b| b.fits(ev.layout())) {
+            self.basis = Some(ev.offset_basis().clone());
+        }
         out.upsilon = self.inner.upsilon;
         out.feasible = self.inner.feasible;
         out.violation = self.inner.violation;
@@ -567,6 +573,35 @@ mod tests {
             DEFAULT_RE_RANGES,
             vec![0.01; KEY_POSES * N_JOINTS],
         )
+    }
+
+    #[test]
+    fn a_reused_offset_basis_scores_every_genome_as_a_fresh_one() {
+        // One problem across genomes of other periods, support phases and heights keeps the
+        // first candidate's offset basis (GenomeProblem::basis); a fresh problem per genome
+        // computes it anew. The evaluations must agree bit for bit.
+        let sp = space();
+        let mut reused = GenomeProblem::new(sp.clone());
+        for (period, ds, com) in [(0.0, 0.0, 0.0), (0.6, -0.4, 0.3), (-0.5, 0.8, -0.2)] {
+            let mut x = vec![0.1; sp.dimension()];
+            x[Gene::StepPeriod.index()] = period;
+            x[Gene::DoubleSupport.index()] = ds;
+            x[Gene::ComHeight.index()] = com;
+            let (mut a, mut b) = (
+                Evaluation::new(KEY_POSES, COLUMNS),
+                Evaluation::new(KEY_POSES, COLUMNS),
+            );
+            reused.evaluate(&x, &mut a);
+            GenomeProblem::new(sp.clone()).evaluate(&x, &mut b);
+            assert!(a.upsilon.is_finite(), "{x:?}");
+            assert_eq!(a.upsilon.to_bits(), b.upsilon.to_bits());
+            assert_eq!(a.violation.to_bits(), b.violation.to_bits());
+            assert_eq!(a.feasible, b.feasible);
+            let bits = |v: &[f64]| v.iter().map(|t| t.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.key_pose_torque), bits(&b.key_pose_torque));
+            assert_eq!(bits(&a.key_pose_zmp_error), bits(&b.key_pose_zmp_error));
+        }
+        assert!(reused.basis.is_some());
     }
 
     #[test]
