@@ -803,9 +803,31 @@ mod plan_tests {
     use proptest::prelude::*;
 
     /// Tolerance on the planner's final pass: largest |multibody ZMP − LIPM reference| over
-    /// the fine grid. The default gait tracks to 0.51 mm; single parameters at their range
-    /// ends to at most 1.1 mm (docs/evaluator.md).
-    const ZMP_TRACKING_TOLERANCE: f64 = 2.5e-3;
+    /// the fine grid, the planner's own ([`crate::planner::ZMP_TRACKING_TOLERANCE`]: it goes
+    /// on correcting while a plan is that far off). The default gait tracks to 0.51 mm.
+    const ZMP_TRACKING_TOLERANCE: f64 = crate::planner::ZMP_TRACKING_TOLERANCE;
+
+    #[test]
+    fn a_corner_genome_gets_the_passes_it_needs_and_the_default_keeps_four() {
+        // Lowest CoM and period, widest feet, longest double support, highest apex and the
+        // sharpest lift-off (exponent 1.3): four corrections left it 8.9 mm off its reference,
+        // which the random property drew at about 1 case in 200 and failed.
+        let s = GenomeSpace::new(BipedModel::default_re(), DEFAULT_RE_RANGES, vec![0.01; 30]);
+        let mut x = vec![0.0; KEY_POSES * COLUMNS];
+        for (g, v) in Gene::ALL.iter().zip([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0]) {
+            x[g.index()] = v;
+        }
+        let (_, gait) = s.plan(&x).unwrap();
+        let e = &gait.zmp_error_per_pass;
+        assert!(e.len() > 5 && e[4] >= ZMP_TRACKING_TOLERANCE, "{e:?}");
+        assert!(*e.last().unwrap() < ZMP_TRACKING_TOLERANCE, "{e:?}");
+        let (_, nominal) = s.plan(&vec![0.0; KEY_POSES * COLUMNS]).unwrap();
+        assert_eq!(
+            nominal.zmp_error_per_pass.len(),
+            5,
+            "the plain LIPM and 4 corrections"
+        );
+    }
 
     fn check(s: &GenomeSpace, x: &[f64]) -> Result<(), TestCaseError> {
         match s.plan(x) {

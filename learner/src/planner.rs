@@ -90,7 +90,19 @@ pub struct PlanConfig {
     pub sub: usize,
     /// ZMP-correction passes after the first LIPM solve.
     pub passes: usize,
+    /// More passes, up to this many in all, while the stride's multibody ZMP is still
+    /// [`ZMP_TRACKING_TOLERANCE`] or further from its reference after `passes` (a gait whose
+    /// plan meets it after `passes` is unchanged by this).
+    pub max_passes: usize,
 }
+
+/// Largest |multibody ZMP − LIPM reference| over the stride's fine grid that the planner
+/// accepts after its `passes` corrections without going on (m). The corrections shrink the
+/// error by about half a pass; 4 passes leave the default gait at 0.51 mm, but 0.45 % of random
+/// genomes in the default ranges (sixth session, 2 681 plannable of 3 000) and 53 points of
+/// the 3⁶ grid over the ranges' ends and defaults — a low swing exponent's jump in lift-off
+/// acceleration with a long double support — at up to 4.6 and 8.9 mm.
+pub const ZMP_TRACKING_TOLERANCE: f64 = 2.5e-3;
 
 impl PlanConfig {
     /// The robot file's gait settings.
@@ -105,6 +117,7 @@ impl PlanConfig {
             swing_exponent: 3.0,
             sub: FINE_POINTS_PER_STEP.div_ceil(GaitLayout::from_model(model).samples_per_step),
             passes: 4,
+            max_passes: 16,
         }
     }
 
@@ -285,7 +298,7 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
     };
     let stance_sole = Vector3::new(0.0, w / 2.0, 0.0);
     let mut data = BipedData::new(model);
-    let mut reach: f64 = 0.0;
+    let mut reach: f64;
     let mut correction = vec![Vector2::zeros(); n];
     let mut q = vec![[0.0; N_JOINTS]; n];
     let mut errors = Vec::new();
@@ -294,7 +307,8 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
     let mut jac = vec![Matrix3::identity(); half];
     let mut last_target = vec![Vector3::zeros(); half];
     let mut com_fine = vec![Vector2::zeros(); n];
-    for pass in 0..=cfg.passes {
+    let mut pass = 0;
+    loop {
         // LIPM with the corrected reference.
         let px: Vec<f64> = (0..n)
             .map(|k| zref[k].x - correction[k].x - v * k as f64 * h)
@@ -377,7 +391,14 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
             );
             let e = data.zmp - zref[k];
             worst = worst.max(e.norm());
-            if pass < cfg.passes {
+        }
+        // `passes` corrections, then more while the plan is off its reference by the
+        // tolerance or more (at most `max_passes` in all).
+        let more = pass < cfg.passes
+            || (worst >= ZMP_TRACKING_TOLERANCE && pass < cfg.max_passes.max(cfg.passes));
+        if more {
+            for k in 0..half {
+                let e = plan_zmp[k] - zref[k];
                 correction[k] += e;
                 correction[k + half] += Vector2::new(e.x, -e.y);
             }
@@ -387,6 +408,10 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
             plan_zmp[k + half] = Vector2::new(z.x + l, -z.y);
         }
         errors.push(worst);
+        if !more {
+            break;
+        }
+        pass += 1;
     }
     let samples = (0..2 * ns).map(|k| q[k * cfg.sub]).collect();
     Ok(NominalGait {
