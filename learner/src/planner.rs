@@ -389,8 +389,7 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
                 Side::Left,
                 flat(stance_sole),
             );
-            let e = data.zmp - zref[k];
-            worst = worst.max(e.norm());
+            worst = worst.max((plan_zmp[k] - zref[k]).norm());
         }
         // `passes` corrections, then more while the plan is off its reference by the
         // tolerance or more (at most `max_passes` in all).

@@ -277,6 +277,9 @@ pub fn learn_genome(
         // whose whole table is valid, and say which were passed over and why.
         // Each candidate is planned and written once: the artifacts made here are the ones
         // published (and simulated under `--robust`).
+        // The nominal gait's table and report, for whichever rule writes it (at most one does).
+        let nominal_artifacts =
+            || genome_artifacts(&space, &nominal, &nominal_candidate.0, seed).map(|(a, _)| a);
         let mut skipped = Vec::new();
         let mut usable: Vec<(Candidate, GaitArtifacts)> = Vec::new();
         for (rank, c) in candidates.iter().enumerate() {
@@ -314,7 +317,7 @@ pub fn learn_genome(
                  {best}); writing the nominal gait (margins.passed_over has every reason)",
                 candidates.len()
             );
-            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            let a = nominal_artifacts()?;
             usable.push((nominal_candidate.clone(), a));
         }
         // A learned gait is written only when it beats the nominal gait under the search's
@@ -336,12 +339,12 @@ pub fn learn_genome(
                 },
                 nominal_candidate.1.upsilon
             );
-            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            let a = nominal_artifacts()?;
             usable = vec![(nominal_candidate.clone(), a)];
         }
         let learned = usable.len();
         if robust > 0 && !no_valid_table {
-            let (a, _) = genome_artifacts(&space, &nominal, &nominal_candidate.0, seed)?;
+            let a = nominal_artifacts()?;
             usable.push((nominal_candidate.clone(), a));
         }
         let chosen = choose(&space, &usable, robust)?;
