@@ -318,12 +318,14 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
 
 /// A search can concentrate where the stride just plans and the start and stop half steps do
 /// not (the legs' reach, a hip pitch limit): with α = 0.4, seed 2 and 110 iterations, none of
-/// the 16 best candidates gives a valid table. The run used to end with no table at all
-/// (exit 1); it writes the nominal gait now and says why. If a change to the search or the
-/// planner moves this run elsewhere, find another such run (`learn --alpha 0.4` or `0.5` over
-/// a few seeds) rather than dropping the test.
+/// the 16 best candidates gives a valid table (the legs would need their full 0.160 m in a
+/// half step). The run used to end with no table at all (exit 1), then wrote the nominal gait;
+/// now it writes the best candidate moved toward the nominal gait (`TOWARD_NOMINAL`: here the
+/// whole genome × 0.75), scored like any candidate, and says so. If a change to the search or
+/// the planner moves this run elsewhere, find another such run (`learn --alpha 0.4` or `0.5`
+/// over a few seeds) rather than dropping the test.
 #[test]
-fn a_run_whose_best_candidates_give_no_valid_table_writes_the_nominal_gait() {
+fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_the_nominal() {
     let d = std::env::temp_dir().join(format!("hostile-cli-no-table-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -343,32 +345,77 @@ fn a_run_whose_best_candidates_give_no_valid_table_writes_the_nominal_gait() {
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("none of the 16 best candidates gives a valid table")
-            && err.contains("writing the nominal gait"),
+            && err.contains("out of reach")
+            && err.contains("writing candidate 0 moved toward the nominal gait"),
         "this run no longer reproduces the case (see the doc comment): {err}"
     );
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("run/run_report.json")).unwrap()).unwrap();
     let m = &report["margins"];
     assert_eq!(m["no_valid_learned_table"], true);
-    assert_eq!(m["wrote_nominal"], true);
+    assert_eq!(m["wrote_nominal"], false);
     assert_eq!(m["passed_over"].as_array().unwrap().len(), 16);
-    assert_eq!(m["change_vs_nominal"]["upsilon"], 0.0);
+    let moved = &m["moved_toward_nominal"];
+    assert_eq!(moved["rank"], 0);
+    let (fo, fp) = (
+        moved["offsets_factor"].as_f64().unwrap(),
+        moved["physical_factor"].as_f64().unwrap(),
+    );
+    assert!(fo < 1.0 && fp < 1.0, "{moved}");
+    // What was written is the run's best candidate scaled toward the zero genome (the nominal).
+    let best: Vec<f64> = serde_json::from_value(report["best_params"].clone()).unwrap();
+    let written: Vec<f64> = serde_json::from_value(m["written_params"].clone()).unwrap();
+    assert_eq!(best.len(), 36);
+    for (i, (b, w)) in best.iter().zip(&written).enumerate() {
+        let f = if i % 12 < 10 { fo } else { fp };
+        assert!(
+            (b * f - w).abs() < 1e-12,
+            "coordinate {i}: {b} x {f} != {w}"
+        );
+    }
+    // Feasible, better than the nominal gait, worse than (or as good as) the unplayable best.
+    assert_eq!(m["learned"]["feasible"], true);
+    let upsilon = m["learned"]["upsilon"].as_f64().unwrap();
+    assert!(
+        upsilon < m["nominal"]["upsilon"].as_f64().unwrap(),
+        "{upsilon}"
+    );
+    assert!(
+        upsilon >= report["best_upsilon"].as_f64().unwrap(),
+        "{upsilon}"
+    );
     let bytes = std::fs::read(d.join("run/gait_table.postcard")).unwrap();
     let t = shared::decode(&bytes).unwrap();
-    assert_eq!(t.provenance.algorithm, "nominal");
-    assert_eq!(t.stride.duration_us, 1_600_000);
-    // The nominal gait's table, byte for byte but for the provenance's seed.
+    assert_eq!(t.provenance.algorithm, "EDA_S_Q genome");
+    // The whole walk, half steps included, plays within every joint's limits: the report
+    // (its own route from the table and the run report) accepts it.
+    let (code, err) = run(
+        &[
+            "report",
+            "--table",
+            "run/gait_table.postcard",
+            "--walk",
+            "--rate",
+            "100",
+            "--csv",
+            "walk.csv",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
     let model = learner::model::BipedModel::default_re();
-    let nominal = learner::table::gait_table_bytes(
-        model,
-        learner::table::Origin::Nominal,
-        &[0.0; 30],
-        "nominal",
-        2,
-    )
-    .unwrap();
-    let n = shared::decode(&nominal).unwrap();
-    assert_eq!(t.stride, n.stride);
-    assert_eq!((t.start, t.stop), (n.start, n.stop));
+    let csv = std::fs::read_to_string(d.join("walk.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for (j, name) in learner::model::JOINT_NAMES.iter().enumerate() {
+        let col = header.iter().position(|h| h == name).unwrap();
+        let (lo, hi) = (model.joints[j].min, model.joints[j].max);
+        for line in csv.lines().skip(1) {
+            let q: f64 = line.split(',').nth(col).unwrap().parse().unwrap();
+            assert!(
+                q >= lo && q <= hi,
+                "{name} {q} outside [{lo}, {hi}]: {line}"
+            );
+        }
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -277,8 +277,9 @@ impl<R: Rng> EdaSq<R> {
         Ok(self)
     }
 
-    /// Sets the learning rate `α` of (8) and (10) (default 0.01). Returns an error unless
-    /// `α ∈ (0, 1]`.
+    /// Sets the learning rate `α` of (8) and (10) (default [`DEFAULT_WHOLE_DENSITY_ALPHA`], 0.2,
+    /// for the whole-density update; [`EdaSq::paper_literal`] has the paper's
+    /// [`DEFAULT_ALPHA`], 0.01). Returns an error unless `α ∈ (0, 1]`.
     pub fn with_alpha(mut self, alpha: f64) -> Result<Self, Error> {
         if !(alpha > 0.0 && alpha <= 1.0) {
             return Err(invalid("alpha", format!("must be in (0, 1], got {alpha}")));

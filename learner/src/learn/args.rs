@@ -57,7 +57,8 @@ pub struct LearnArgs {
     /// Weight β_g of the global (ZMP) reward (default 0.5).
     #[arg(long, allow_hyphen_values = true)]
     pub beta_g: Option<f64>,
-    /// Learning rate α (default 0.01).
+    /// Learning rate α of the whole-density update (8)/(10) (default 0.2; the paper's 0.01 was
+    /// measured too slow for it, docs/eda_s_q.md §3.1).
     #[arg(long, allow_hyphen_values = true)]
     pub alpha: Option<f64>,
     /// Discount γ (default 0.1).

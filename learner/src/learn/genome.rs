@@ -245,6 +245,36 @@ pub fn genome_artifacts(
     Ok((GaitArtifacts { table, margins }, ev))
 }
 
+/// Steps toward the nominal gait tried, in order, on the best candidates when none of them
+/// gives valid start and stop half steps ([`learn_genome`]): `(offsets, physical)` factors on
+/// the key-pose offset coordinates and on the physical genes (the genome's coordinates are
+/// normalised so that 0 is the nominal gait's value). First the offsets alone (halved, then
+/// zero: their blend into the half steps is what usually breaks a joint limit), then the whole
+/// candidate (a half step at the legs' reach needs the physical genes nearer the nominal).
+pub const TOWARD_NOMINAL: [(f64, f64); 5] = [
+    (0.5, 1.0),
+    (0.0, 1.0),
+    (0.75, 0.75),
+    (0.5, 0.5),
+    (0.25, 0.25),
+];
+
+/// Genome `x` with its key-pose offset coordinates scaled by `offsets` and its physical genes
+/// by `physical` (see [`TOWARD_NOMINAL`]).
+pub fn toward_nominal(space: &GenomeSpace, x: &[f64], (offsets, physical): (f64, f64)) -> Vec<f64> {
+    let columns = space.columns();
+    x.iter()
+        .enumerate()
+        .map(|(i, &u)| {
+            if i % columns < N_JOINTS {
+                u * offsets
+            } else {
+                u * physical
+            }
+        })
+        .collect()
+}
+
 /// Learns a gait over the genome of `model` (see [`super::learn_robot`]).
 pub fn learn_genome(
     model: BipedModel,
@@ -271,6 +301,7 @@ pub fn learn_genome(
         problem.clone().evaluate(&zero, &mut e0);
         (zero, e0)
     };
+    let fallback_problem = problem.clone();
     let build = move |candidates: &[Candidate]| -> Result<GaitArtifacts, String> {
         // The search scores the stride; the start and stop half steps are planned only for
         // the table, and can break a joint limit the stride keeps. Take the best candidate
@@ -295,9 +326,50 @@ pub fn learn_genome(
             }
         }
         // None of the best candidates has valid start and stop half steps (a search that
-        // concentrated where the stride just plans, at the legs' reach or a joint limit, and
-        // the half steps need a little more): write the nominal gait rather than nothing, and
-        // say why.
+        // concentrated where the stride just plans, at a joint limit or the legs' reach, and
+        // the half steps need a little more). Most of what the search gained is in the
+        // physical genes: try the best candidates moved toward the nominal gait
+        // ([`TOWARD_NOMINAL`]), each scored like any candidate, and write the first that is
+        // feasible, beats the nominal gait and gives a valid table. Only when none does, the
+        // nominal gait rather than nothing; either way, say why.
+        let best_failed = usable.is_empty();
+        let mut moved = None;
+        if usable.is_empty() && robust == 0 {
+            let mut problem = fallback_problem;
+            let mut e = Evaluation::new(KEY_POSES, space.columns());
+            'levels: for factors in TOWARD_NOMINAL {
+                for (rank, c) in candidates.iter().enumerate() {
+                    let x = toward_nominal(&space, &c.0, factors);
+                    problem.evaluate(&x, &mut e);
+                    if !(e.feasible && e.upsilon < nominal_candidate.1.upsilon) {
+                        continue;
+                    }
+                    if let Ok((a, _)) = genome_artifacts(&space, &nominal, &x, seed) {
+                        eprintln!(
+                            "learner learn: none of the {} best candidates gives a valid table \
+                             (the best: {}); writing candidate {rank} moved toward the \
+                             nominal gait: key-pose offsets x {}, physical genes x {} (Υ \
+                             {:.4}; margins.passed_over has every reason)",
+                            candidates.len(),
+                            skipped
+                                .first()
+                                .and_then(|s| s["reason"].as_str())
+                                .unwrap_or("no candidate"),
+                            factors.0,
+                            factors.1,
+                            e.upsilon
+                        );
+                        moved = Some(json!({
+                            "rank": rank,
+                            "offsets_factor": factors.0,
+                            "physical_factor": factors.1,
+                        }));
+                        usable.push(((x, e.clone()), a));
+                        break 'levels;
+                    }
+                }
+            }
+        }
         let no_valid_table = usable.is_empty();
         if no_valid_table {
             let best = skipped
@@ -314,8 +386,13 @@ pub fn learn_genome(
             }
             eprintln!(
                 "learner learn: none of the {} best candidates gives a valid table (the best: \
-                 {best}); writing the nominal gait (margins.passed_over has every reason)",
-                candidates.len()
+                 {best}){}; writing the nominal gait (margins.passed_over has every reason)",
+                candidates.len(),
+                if robust == 0 {
+                    ", nor does any of them moved toward the nominal gait"
+                } else {
+                    ""
+                }
             );
             let a = nominal_artifacts()?;
             usable.push((nominal_candidate.clone(), a));
@@ -374,7 +451,8 @@ pub fn learn_genome(
                 "wrote_nominal".into(),
                 json!(nominal_wins || chose_nominal || no_valid_table),
             );
-            m.insert("no_valid_learned_table".into(), json!(no_valid_table));
+            m.insert("no_valid_learned_table".into(), json!(best_failed));
+            m.insert("moved_toward_nominal".into(), json!(moved));
         }
         Ok(artifacts)
     };
