@@ -74,6 +74,8 @@ pub struct CompareConfig {
     pub budget: BaselineSettings,
     /// EDA_S_Q's control-point spacing Δw (its grid spans `±N_w Δw / 2`).
     pub delta_w: f64,
+    /// EDA_S_Q's learning rate α (`learner learn`'s default on the same space).
+    pub alpha: f64,
 }
 
 impl CompareConfig {
@@ -92,6 +94,7 @@ impl CompareConfig {
                 ..BaselineSettings::default()
             },
             delta_w,
+            alpha: crate::eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA,
         }
     }
 }
@@ -108,6 +111,7 @@ impl CompareConfig {
                 ..BaselineSettings::default()
             },
             delta_w,
+            alpha: crate::learn::DEFAULT_GENOME_ALPHA,
             ..Self::new(threshold)
         }
     }
@@ -192,7 +196,8 @@ pub fn run_one<P: Problem>(
             let solver = EdaSq::new()
                 .with_seed(seed)
                 .with_population(b.n_e, b.n_b)?
-                .with_delta_w(cfg.delta_w)?;
+                .with_delta_w(cfg.delta_w)?
+                .with_alpha(cfg.alpha)?;
             run_solver(problem, solver, cfg.iterations)?
         }
         Algorithm::GaussianEda(alpha) => run_solver(

@@ -251,7 +251,8 @@ fn rerun_eda_s_q<P: Problem + Clone>(
         EdaSq::new()
             .with_seed(seed)
             .with_population(cfg.budget.n_e, cfg.budget.n_b)?
-            .with_delta_w(cfg.delta_w)
+            .with_delta_w(cfg.delta_w)?
+            .with_alpha(cfg.alpha)
     };
     let mut snapshots = SnapshotObserver::new(FIG7_ITERATIONS.to_vec());
     let run = Executor::new(Objective::new(ev.clone()), solver()?)
@@ -611,4 +612,44 @@ pub fn runs_csv(outcomes: &[RunOutcome]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::genome::GenomeSpace;
+
+    /// The figures come from a re-run of EDA_S_Q's best seed; it must be the comparison's own
+    /// run (same α, Δw and population as `compare::run_one`), or the page shows a gait the
+    /// table did not measure (it once re-ran the genome at the offsets space's α).
+    fn rerun_matches_the_comparison<P: Problem + Clone>(problem: &P, cfg: &CompareConfig) {
+        for seed in [1, 2] {
+            let outcome = compare::run_one(problem.clone(), Algorithm::EdaSq, seed, cfg).unwrap();
+            let rerun = rerun_eda_s_q(problem, seed, cfg, 0).unwrap();
+            let mut e = Evaluation::new(problem.key_poses(), problem.joints());
+            problem.clone().evaluate(&rerun.best, &mut e);
+            let last = outcome.history.last().unwrap();
+            assert_eq!(
+                e.upsilon.to_bits(),
+                last.best_upsilon.to_bits(),
+                "seed {seed}: re-run {} against the comparison's {}",
+                e.upsilon,
+                last.best_upsilon
+            );
+        }
+    }
+
+    #[test]
+    fn the_figures_rerun_is_the_comparisons_run_on_both_spaces() {
+        let space = GenomeSpace::default_re().unwrap();
+        let genome = GenomeProblem::new(space);
+        let mut cfg = CompareConfig::for_genome(1.1087);
+        cfg.iterations = 4;
+        assert!((cfg.alpha - crate::learn::DEFAULT_GENOME_ALPHA).abs() < 1e-15);
+        rerun_matches_the_comparison(&genome, &cfg);
+        let (offsets, _) = crate::planner::nominal_evaluator(BipedModel::default_re()).unwrap();
+        let mut cfg = CompareConfig::new(1.1087);
+        cfg.iterations = 4;
+        rerun_matches_the_comparison(&offsets, &cfg);
+    }
 }

@@ -57,8 +57,9 @@ pub struct LearnArgs {
     /// Weight β_g of the global (ZMP) reward (default 0.5).
     #[arg(long, allow_hyphen_values = true)]
     pub beta_g: Option<f64>,
-    /// Learning rate α of the whole-density update (8)/(10) (default 0.2; the paper's 0.01 was
-    /// measured too slow for it, docs/eda_s_q.md §3.1).
+    /// Learning rate α of the whole-density update (8)/(10) (default: 0.3 on the genome, 0.2 on
+    /// the offsets, both measured; the paper's 0.01 is too slow for it, docs/eda_s_q.md §3.1,
+    /// §7).
     #[arg(long, allow_hyphen_values = true)]
     pub alpha: Option<f64>,
     /// Discount γ (default 0.1).
@@ -102,10 +103,13 @@ impl LearnArgs {
         set!(seed => seed, output => output, max_iters => max_iters,
              consecutive => consecutive, threads => threads, snapshot_at => snapshot_at,
              n_e => eda_s_q.n_e, n_b => eda_s_q.n_b, beta_f => eda_s_q.beta_f,
-             beta_g => eda_s_q.beta_g, alpha => eda_s_q.alpha, gamma => eda_s_q.gamma,
+             beta_g => eda_s_q.beta_g, gamma => eda_s_q.gamma,
              n_w => eda_s_q.n_w, robust => robust, space => space, speed => speed);
         if self.delta_w.is_some() {
             c.eda_s_q.delta_w = self.delta_w;
+        }
+        if self.alpha.is_some() {
+            c.eda_s_q.alpha = self.alpha;
         }
         if self.robot.is_some() {
             c.robot = self.robot.clone();
@@ -195,7 +199,11 @@ mod tests {
         assert_eq!(c.seed, 6);
         assert_eq!(c.max_iters, 50);
         assert_eq!(c.snapshot_at, vec![1, 30]);
-        assert!((c.eda_s_q.alpha - 0.2).abs() < 1e-15);
+        assert_eq!(c.eda_s_q.alpha, Some(0.2));
+        assert!((c.alpha() - 0.2).abs() < 1e-15);
+        assert!((parse(&[]).resolve().unwrap().alpha() - 0.3).abs() < 1e-15);
+        let offsets = parse(&["--space", "offsets"]).resolve().unwrap();
+        assert!((offsets.alpha() - 0.2).abs() < 1e-15);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -19,6 +19,13 @@ pub const DEFAULT_RE_DELTA_W: f64 = 1e-4;
 /// coordinate's grid follows its range (nodes −1.0, −0.9, …, 0.9; docs/eda_s_q.md §7).
 pub const DEFAULT_GENOME_DELTA_W: f64 = 0.1;
 
+/// Default learning rate `α` of the whole-density update (8)/(10) on the genome space:
+/// measured on the default robot over 30 seeds × 200 iterations × 8 (docs/eda_s_q.md §7),
+/// α = 0.3 ends at a lower median best Υ than 0.2 (0.9575 against 0.9783, p = 0.014) and
+/// reaches the nominal's Υ sooner (median iteration 45.5 against 68, p = 2·10⁻⁵). The offsets
+/// space keeps [`eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA`] (0.2), measured there.
+pub const DEFAULT_GENOME_ALPHA: f64 = 0.3;
+
 /// Every setting of one learning run. Field names are the TOML keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -255,8 +262,10 @@ pub struct EdaSqConfig {
     pub beta_f: f64,
     /// Weight `β_g` of the global (ZMP) reward of (9).
     pub beta_g: f64,
-    /// Learning rate `α` of (8) and (10).
-    pub alpha: f64,
+    /// Learning rate `α` of (8) and (10); unset: the space's default
+    /// ([`eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA`] on the offsets, [`DEFAULT_GENOME_ALPHA`] on the
+    /// genome).
+    pub alpha: Option<f64>,
     /// Discount `γ` of (8).
     pub gamma: f64,
     /// Control points `N_w`.
@@ -312,7 +321,7 @@ impl Default for EdaSqConfig {
             n_b: eda_s_q::DEFAULT_N_B,
             beta_f: eda_s_q::DEFAULT_BETA_F,
             beta_g: eda_s_q::DEFAULT_BETA_G,
-            alpha: eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA,
+            alpha: None,
             gamma: eda_s_q::DEFAULT_GAMMA,
             n_w: eda_s_q::DEFAULT_N_W,
             delta_w: None,
@@ -425,7 +434,7 @@ impl LearnConfig {
             s.with_seed(self.seed)
                 .with_population(c.n_e, c.n_b)?
                 .with_betas(c.beta_f, c.beta_g)?
-                .with_alpha(c.alpha)?
+                .with_alpha(self.alpha())?
                 .with_gamma(c.gamma)?
                 .with_n_w(c.n_w)?
                 .with_delta_w(self.delta_w())?
@@ -476,6 +485,14 @@ impl LearnConfig {
         self.eda_s_q.delta_w.unwrap_or(match self.space {
             SearchSpace::Genome => DEFAULT_GENOME_DELTA_W,
             SearchSpace::Offsets => DEFAULT_RE_DELTA_W,
+        })
+    }
+
+    /// `α` of the run: the configured one, or the space's default.
+    pub fn alpha(&self) -> f64 {
+        self.eda_s_q.alpha.unwrap_or(match self.space {
+            SearchSpace::Genome => DEFAULT_GENOME_ALPHA,
+            SearchSpace::Offsets => eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA,
         })
     }
 
@@ -557,8 +574,14 @@ mod tests {
         assert_eq!(c.consecutive, 4);
         let s = c.solver().unwrap();
         assert_eq!(s.population_sizes(), (8, 4));
-        // α is the whole-density reading's (docs/eda_s_q.md §3.1); the rest are the paper's.
-        assert_eq!(s.rates(), (0.2, 0.1, 0.5, 0.5));
+        // α is the whole-density reading's, measured per space (docs/eda_s_q.md §3.1, §7): 0.3
+        // on the genome (the default space), 0.2 on the offsets; the rest are the paper's.
+        assert_eq!(s.rates(), (0.3, 0.1, 0.5, 0.5));
+        let offsets = LearnConfig {
+            space: SearchSpace::Offsets,
+            ..c
+        };
+        assert_eq!(offsets.solver().unwrap().rates(), (0.2, 0.1, 0.5, 0.5));
     }
 
     #[test]

@@ -30,8 +30,8 @@ mod robot;
 pub use args::LearnArgs;
 pub use config::{
     candidate_bytes, default_threads, model_bytes, ConfigError, EdaSqConfig, GenomeConfig,
-    LearnConfig, SearchSpace, Speed, DEFAULT_GENOME_DELTA_W, DEFAULT_RE_DELTA_W,
-    MEMORY_BUDGET_BYTES,
+    LearnConfig, SearchSpace, Speed, DEFAULT_GENOME_ALPHA, DEFAULT_GENOME_DELTA_W,
+    DEFAULT_RE_DELTA_W, MEMORY_BUDGET_BYTES,
 };
 pub use robot::learn_robot;
 
@@ -132,7 +132,8 @@ pub struct RunReport {
     pub algorithm: &'static str,
     /// Version of the learner.
     pub learner_version: &'static str,
-    /// The settings of the run.
+    /// The settings of the run, with the space's defaults of `α` and `Δw` filled in (the
+    /// values the run used).
     pub config: LearnConfig,
     /// Seed of the run.
     pub seed: u64,
@@ -304,7 +305,12 @@ where
     let report = RunReport {
         algorithm: "EDA_S_Q",
         learner_version: env!("CARGO_PKG_VERSION"),
-        config: config.clone(),
+        config: {
+            let mut c = config.clone();
+            c.eda_s_q.alpha = Some(config.alpha());
+            c.eda_s_q.delta_w = Some(config.delta_w());
+            c
+        },
         seed: config.seed,
         termination: state
             .termination
