@@ -223,14 +223,15 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
         .unwrap()
         .iter()
         .all(|v| v.as_f64() == Some(0.0)));
-    // About 60 iterations beat the nominal gait (seed 5: at 60).
+    // A short run that beats the nominal gait (seed 18 does at iteration 10 with the genome's
+    // default α = 0.3).
     let (code, err) = run(
         &[
             "learn",
             "--seed",
-            "5",
+            "18",
             "--max-iters",
-            "60",
+            "20",
             "--quiet",
             "-o",
             "run",
