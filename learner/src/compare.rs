@@ -115,6 +115,16 @@ impl CompareConfig {
             ..Self::new(threshold)
         }
     }
+
+    /// EDA_S_Q as this comparison runs it for `seed` (population, Δw and α of the config):
+    /// the one constructor for the table's runs and for any re-run of them.
+    pub fn eda_s_q(&self, seed: u64) -> Result<EdaSq, Error> {
+        EdaSq::new()
+            .with_seed(seed)
+            .with_population(self.budget.n_e, self.budget.n_b)?
+            .with_delta_w(self.delta_w)?
+            .with_alpha(self.alpha)
+    }
 }
 
 /// One run's trace.
@@ -192,14 +202,7 @@ pub fn run_one<P: Problem>(
 ) -> Result<RunOutcome, Error> {
     let b = cfg.budget;
     let history = match algorithm {
-        Algorithm::EdaSq => {
-            let solver = EdaSq::new()
-                .with_seed(seed)
-                .with_population(b.n_e, b.n_b)?
-                .with_delta_w(cfg.delta_w)?
-                .with_alpha(cfg.alpha)?;
-            run_solver(problem, solver, cfg.iterations)?
-        }
+        Algorithm::EdaSq => run_solver(problem, cfg.eda_s_q(seed)?, cfg.iterations)?,
         Algorithm::GaussianEda(alpha) => run_solver(
             problem,
             GaussianEdaSolver::new(b, alpha, seed)?,

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 
 use crate::compare::{self, Algorithm, CompareConfig, RunOutcome};
 use crate::dynamics::{forward_kinematics, BipedData, FootPose};
-use crate::eda_s_q::{EdaSq, SnapshotObserver};
+use crate::eda_s_q::SnapshotObserver;
 use crate::evaluator::Evaluator;
 use crate::gait::GaitLayout;
 use crate::genome::{Gene, GenomeProblem};
@@ -247,13 +247,7 @@ fn rerun_eda_s_q<P: Problem + Clone>(
     cfg: &CompareConfig,
     fig7_joint: usize,
 ) -> Result<LearnedRun, ResultsError> {
-    let solver = || -> Result<EdaSq, crate::solver::Error> {
-        EdaSq::new()
-            .with_seed(seed)
-            .with_population(cfg.budget.n_e, cfg.budget.n_b)?
-            .with_delta_w(cfg.delta_w)?
-            .with_alpha(cfg.alpha)
-    };
+    let solver = || cfg.eda_s_q(seed);
     let mut snapshots = SnapshotObserver::new(FIG7_ITERATIONS.to_vec());
     let run = Executor::new(Objective::new(ev.clone()), solver()?)
         .with_max_iters(cfg.iterations)?

@@ -333,8 +333,13 @@ pub fn learn_genome(
         // feasible, beats the nominal gait and gives a valid table. Only when none does, the
         // nominal gait rather than nothing; either way, say why.
         let best_failed = usable.is_empty();
+        let best_reason = skipped
+            .first()
+            .and_then(|s| s["reason"].as_str())
+            .unwrap_or("no candidate")
+            .to_owned();
         let mut moved = None;
-        if usable.is_empty() && robust == 0 {
+        if best_failed && robust == 0 {
             let mut problem = fallback_problem;
             let mut e = Evaluation::new(KEY_POSES, space.columns());
             'levels: for factors in TOWARD_NOMINAL {
@@ -347,14 +352,10 @@ pub fn learn_genome(
                     if let Ok((a, _)) = genome_artifacts(&space, &nominal, &x, seed) {
                         eprintln!(
                             "learner learn: none of the {} best candidates gives a valid table \
-                             (the best: {}); writing candidate {rank} moved toward the \
-                             nominal gait: key-pose offsets x {}, physical genes x {} (Υ \
+                             (the best: {best_reason}); writing candidate {rank} moved toward \
+                             the nominal gait: key-pose offsets x {}, physical genes x {} (Υ \
                              {:.4}; margins.passed_over has every reason)",
                             candidates.len(),
-                            skipped
-                                .first()
-                                .and_then(|s| s["reason"].as_str())
-                                .unwrap_or("no candidate"),
                             factors.0,
                             factors.1,
                             e.upsilon
@@ -372,11 +373,7 @@ pub fn learn_genome(
         }
         let no_valid_table = usable.is_empty();
         if no_valid_table {
-            let best = skipped
-                .first()
-                .and_then(|s| s["reason"].as_str())
-                .unwrap_or("no candidate")
-                .to_owned();
+            let best = &best_reason;
             if !nominal_candidate.1.feasible {
                 return Err(format!(
                     "none of the {} best candidates gives a valid table, and the nominal gait \
