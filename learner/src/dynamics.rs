@@ -339,16 +339,16 @@ fn rot_z(yaw: f64) -> Matrix3<f64> {
 /// normal to the axis change (12 multiplications instead of a full 3 × 3 product).
 #[inline]
 fn turn(m: &Matrix3<f64>, axis: Axis, s: f64, c: f64) -> Matrix3<f64> {
-    let (a, b) = match axis {
-        Axis::X => (1, 2),
-        Axis::Y => (2, 0),
-    };
     // R_x: (e1, e2) → (c e1 + s e2, −s e1 + c e2); R_y the same on (e2, e0).
-    let (ca, cb) = (m.column(a).into_owned(), m.column(b).into_owned());
-    let mut out = *m;
-    out.set_column(a, &(ca * c + cb * s));
-    out.set_column(b, &(cb * c - ca * s));
-    out
+    let (c0, c1, c2) = (
+        m.column(0).into_owned(),
+        m.column(1).into_owned(),
+        m.column(2).into_owned(),
+    );
+    match axis {
+        Axis::X => Matrix3::from_columns(&[c0, c1 * c + c2 * s, c2 * c - c1 * s]),
+        Axis::Y => Matrix3::from_columns(&[c0 * c - c2 * s, c1, c2 * c + c0 * s]),
+    }
 }
 
 /// Forward kinematics with the `root` foot's sole centre flat at `root_pose`: fills `rot`,
@@ -391,35 +391,81 @@ pub fn body_poses(
     root: Side,
     root_pose: FootPose,
 ) {
+    let (rot, origin) = (&mut data.rot, &mut data.origin);
+    place_bodies(
+        model,
+        &data.walks[root as usize],
+        root,
+        root_pose,
+        |j| sincos(q[j]),
+        |b, r, o| {
+            rot[b] = *r;
+            origin[b] = *o;
+        },
+    );
+}
+
+/// The whole-body centre of mass (m, world) for the joint angles given by their sines and
+/// cosines, `sc[j] = (sin q_j, cos q_j)`, with the `root` foot's sole centre flat at
+/// `root_pose`: the placement of [`body_poses`] summed on the way, nothing stored. The
+/// planner's trunk solve needs only this, and its analytic inverse kinematics gives the sines
+/// and cosines without a trigonometric call.
+pub fn whole_com_sc(
+    model: &BipedModel,
+    data: &BipedData,
+    sc: &[(f64, f64); N_JOINTS],
+    root: Side,
+    root_pose: FootPose,
+) -> Vector3<f64> {
+    let mut mass_com = Vector3::zeros();
+    place_bodies(
+        model,
+        &data.walks[root as usize],
+        root,
+        root_pose,
+        |j| sc[j],
+        |b, r, o| mass_com += (o + r * model.bodies[b].com) * model.bodies[b].mass,
+    );
+    mass_com / model.total_mass
+}
+
+/// Walks the tree from the root foot and hands each body's world rotation and origin to
+/// `visit` (the root foot first); `sin_cos(j)` is `(sin q_j, cos q_j)`.
+#[inline(always)]
+fn place_bodies(
+    model: &BipedModel,
+    walk: &[Edge; N_JOINTS],
+    root: Side,
+    root_pose: FootPose,
+    sin_cos: impl Fn(usize) -> (f64, f64),
+    mut visit: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>),
+) {
     let f = root.foot_body();
     let mut r = rot_z(root_pose.yaw);
     let mut o = Vector3::new(root_pose.x, root_pose.y, 0.0) - r * model.sole_centre;
-    data.rot[f] = r;
-    data.origin[f] = o;
+    visit(f, &r, &o);
     // The walk is one path (see `velocities`): the running pose stays in registers. Its first
     // `LEG_JOINTS` edges go up the stance leg against the joints' sense, the rest down the
     // other leg along it (`walk`), so the two loops need no test of the sign. A joint at its
     // parent's frame origin (`!moves`) leaves the origin where it is: `R o_j` would be zero.
-    let (up, down) = data.walks[root as usize].split_at(LEG_JOINTS);
+    let (up, down) = walk.split_at(LEG_JOINTS);
     for e in up {
         // Child → parent: R_p = R_c R(−q), o_p = o_c − R_p o_j.
-        let (s, c) = sincos(q[e.joint]);
+        let (s, c) = sin_cos(e.joint);
         r = turn(&r, e.axis, -s, c);
         if e.moves {
             o -= r * e.origin;
         }
-        data.rot[e.to] = r;
-        data.origin[e.to] = o;
+        visit(e.to, &r, &o);
     }
     for e in down {
         // Parent → child: R_c = R_p R(q), o_c = o_p + R_p o_j.
-        let (s, c) = sincos(q[e.joint]);
+        let (s, c) = sin_cos(e.joint);
         if e.moves {
             o += r * e.origin;
         }
         r = turn(&r, e.axis, s, c);
-        data.rot[e.to] = r;
-        data.origin[e.to] = o;
+        visit(e.to, &r, &o);
     }
 }
 

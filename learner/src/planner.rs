@@ -22,7 +22,7 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use crate::dynamics::{forward_kinematics, multibody_zmp, BipedData, FootPose};
+use crate::dynamics::{multibody_zmp, whole_com_sc, BipedData, FootPose};
 use crate::gait::GaitLayout;
 use crate::model::{BipedModel, Side, GRAVITY, LEG_JOINTS, N_JOINTS};
 
@@ -168,6 +168,45 @@ pub fn leg_ik(d: Vector3<f64>, thigh: f64, crus: f64) -> ([f64; LEG_JOINTS], f64
     let a = (-d.x).atan2(-dz);
     let hip = a - (crus * knee.sin()).atan2(thigh + crus * knee.cos());
     ([roll, hip, knee, -(hip + knee), -roll], r)
+}
+
+/// [`leg_ik`]'s five angles as `(sin, cos)` pairs, from the same geometry without a
+/// trigonometric call (the trunk solve's inner loop needs only these): each `atan2(y, x)` is
+/// `(y, x) / |(y, x)|`, the knee's `acos(c)` is `(√(1 − c²), c)`, and the hip and ankle pitch
+/// follow by the angle-sum formulas. Agrees with `sin`/`cos` of [`leg_ik`]'s angles to
+/// round-off, at full stretch too (the knee's clamp is the same).
+pub fn leg_ik_sin_cos(d: Vector3<f64>, thigh: f64, crus: f64) -> ([(f64, f64); LEG_JOINTS], f64) {
+    /// `(sin, cos)` of `atan2(y, x)`; `atan2(0, 0) = 0`.
+    fn direction(y: f64, x: f64) -> (f64, f64) {
+        let n = (x * x + y * y).sqrt();
+        if n > 0.0 {
+            (y / n, x / n)
+        } else {
+            (0.0, 1.0)
+        }
+    }
+    let rho = (d.y * d.y + d.z * d.z).sqrt();
+    let roll = direction(d.y, -d.z);
+    let r = (d.x * d.x + rho * rho).sqrt();
+    let c2 = ((r * r - thigh * thigh - crus * crus) / (2.0 * thigh * crus)).clamp(-1.0, 1.0);
+    let knee = ((1.0 - c2 * c2).max(0.0).sqrt(), c2);
+    let (sa, ca) = direction(-d.x, rho);
+    let (sb, cb) = direction(crus * knee.0, thigh + crus * knee.1);
+    let hip = (sa * cb - ca * sb, ca * cb + sa * sb);
+    let hip_knee = (
+        hip.0 * knee.1 + hip.1 * knee.0,
+        hip.1 * knee.1 - hip.0 * knee.0,
+    );
+    (
+        [
+            roll,
+            hip,
+            knee,
+            (-hip_knee.0, hip_knee.1),
+            (-roll.0, roll.1),
+        ],
+        r,
+    )
 }
 
 /// `s^e` for the swing arc, with today's `s · s · s` kept bit for bit at the default `e = 3`.
@@ -485,25 +524,17 @@ pub(crate) fn trunk_for_com_warm(
         legs.right_sole
     };
     let mut p = trunk;
-    let mut q = [0.0; N_JOINTS];
+    // The iterate whose centre of mass was last computed: its legs are the returned angles.
+    let mut last = trunk;
     let mut reach = 0.0;
     // The previous iterate and its centre of mass, for the per-axis secant step.
     let mut prev: Option<(Vector3<f64>, Vector3<f64>)> = None;
     for _ in 0..30 {
-        let (qk, r) = legs_ik(
-            p,
-            legs.left_sole,
-            legs.right_sole,
-            legs.sole,
-            legs.hip_y,
-            legs.thigh,
-            legs.crus,
-        );
+        let (sin_cos, r) = legs_ik_sin_cos(p, legs);
         reach = r;
-        forward_kinematics(model, data, &qk, root, flat(root_sole));
-        let com = data.whole_com;
+        let com = whole_com_sc(model, data, &sin_cos, root, flat(root_sole));
         let err = target - com;
-        q = qk;
+        last = p;
         if err.norm() < 1e-10 {
             p += err;
             break;
@@ -531,7 +562,29 @@ pub(crate) fn trunk_for_com_warm(
         prev = Some((p, com));
         p += step;
     }
+    let (q, _) = legs_ik(
+        last,
+        legs.left_sole,
+        legs.right_sole,
+        legs.sole,
+        legs.hip_y,
+        legs.thigh,
+        legs.crus,
+    );
     (q, p, reach)
+}
+
+/// [`legs_ik`]'s angles as `(sin, cos)` pairs ([`leg_ik_sin_cos`]) and the larger reach.
+fn legs_ik_sin_cos(p: Vector3<f64>, legs: &Legs) -> ([(f64, f64); N_JOINTS], f64) {
+    let mut sc = [(0.0, 1.0); N_JOINTS];
+    let mut reach: f64 = 0.0;
+    for (side, s) in [(Side::Left, legs.left_sole), (Side::Right, legs.right_sole)] {
+        let hip = p + Vector3::new(0.0, side.sign() * legs.hip_y, 0.0);
+        let (pairs, r) = leg_ik_sin_cos(s - legs.sole - hip, legs.thigh, legs.crus);
+        sc[side.first_joint()..side.first_joint() + LEG_JOINTS].copy_from_slice(&pairs);
+        reach = reach.max(r);
+    }
+    (sc, reach)
 }
 
 /// Both legs' IK for an upright trunk whose origin (hip-line midpoint) is at `p`.
@@ -578,6 +631,7 @@ pub fn nominal_upsilon(model: BipedModel) -> Result<(f64, bool), PlanError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::forward_kinematics;
     use proptest::prelude::*;
 
     /// The former route: the circulant inverse's first row by its DFT, then a convolution.
@@ -644,6 +698,54 @@ mod tests {
             // Foot flat and parallel to the trunk.
             let rf = data.rot[0].transpose() * data.rot[5];
             prop_assert!((rf - nalgebra::Matrix3::identity()).norm() < 1e-12);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_sines_and_cosines_of_the_leg_ik_are_those_of_its_angles(
+            dx in -0.12f64..0.12, dy in -0.1f64..0.1, dz in -0.2f64..-0.01,
+        ) {
+            // Out of reach (knee clamped straight) and folded (clamped at π) included.
+            let d = Vector3::new(dx, dy, dz);
+            let (angles, r) = leg_ik(d, 0.08, 0.075);
+            let (pairs, r_sc) = leg_ik_sin_cos(d, 0.08, 0.075);
+            prop_assert_eq!(r.to_bits(), r_sc.to_bits());
+            for (a, (s, c)) in angles.iter().zip(pairs) {
+                prop_assert!((a.sin() - s).abs() < 1e-14 && (a.cos() - c).abs() < 1e-14,
+                    "{a}: ({}, {}) vs ({s}, {c})", a.sin(), a.cos());
+            }
+        }
+
+        #[test]
+        fn the_trunk_solves_centre_of_mass_is_the_forward_kinematics_one(
+            px in -0.05f64..0.05, py in -0.05f64..0.05, pz in 0.10f64..0.17,
+            sx in -0.06f64..0.06, sz in 0.0f64..0.03, right_root in proptest::bool::ANY,
+        ) {
+            let m = BipedModel::default_re();
+            let g = &m.description.geometry;
+            let legs = Legs {
+                left_sole: Vector3::new(0.0, 0.05, 0.0),
+                right_sole: Vector3::new(sx, -0.05, sz),
+                sole: m.sole_centre,
+                hip_y: g.hip_width / 2.0,
+                thigh: g.thigh_length,
+                crus: g.crus_length,
+            };
+            let p = Vector3::new(px, py, pz);
+            let (root, sole) = if right_root {
+                (Side::Right, legs.right_sole)
+            } else {
+                (Side::Left, legs.left_sole)
+            };
+            let mut data = BipedData::new(&m);
+            let (sc, reach_sc) = legs_ik_sin_cos(p, &legs);
+            let fast = whole_com_sc(&m, &data, &sc, root, flat(sole));
+            let (q, reach) = legs_ik(p, legs.left_sole, legs.right_sole, legs.sole,
+                legs.hip_y, legs.thigh, legs.crus);
+            forward_kinematics(&m, &mut data, &q, root, flat(sole));
+            prop_assert_eq!(reach.to_bits(), reach_sc.to_bits());
+            prop_assert!((fast - data.whole_com).norm() < 1e-14, "{fast} vs {}", data.whole_com);
         }
     }
 

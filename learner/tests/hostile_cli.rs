@@ -223,13 +223,13 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
         .unwrap()
         .iter()
         .all(|v| v.as_f64() == Some(0.0)));
-    // A short run that beats the nominal gait (seed 18 does at iteration 10 with the genome's
+    // A short run that beats the nominal gait (seed 6 does at iteration 17 with the genome's
     // default α = 0.3).
     let (code, err) = run(
         &[
             "learn",
             "--seed",
-            "18",
+            "6",
             "--max-iters",
             "20",
             "--quiet",
@@ -318,9 +318,8 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
 }
 
 /// A search can concentrate where the stride just plans and the start and stop half steps do
-/// not (the legs' reach, a hip pitch limit): with α = 0.4, seed 2 and 110 iterations, none of
-/// the 16 best candidates gives a valid table (the legs would need their full 0.160 m in a
-/// half step). The run used to end with no table at all (exit 1), then wrote the nominal gait;
+/// not (the legs' reach, a hip pitch limit): with α = 0.5, seed 2 and 110 iterations, none of
+/// the 16 best candidates gives a valid table (the legs would need 0.161 m, they have 0.160 m). The run used to end with no table at all (exit 1), then wrote the nominal gait;
 /// now it writes the best candidate moved toward the nominal gait (`TOWARD_NOMINAL`: here the
 /// whole genome × 0.75), scored like any candidate, and says so. If a change to the search or
 /// the planner moves this run elsewhere, find another such run (`learn --alpha 0.4` or `0.5`
@@ -333,7 +332,7 @@ fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_
     let args = [
         "learn",
         "--alpha",
-        "0.4",
+        "0.5",
         "--seed",
         "2",
         "--max-iters",
