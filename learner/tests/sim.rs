@@ -100,6 +100,46 @@ mod with_mujoco {
         assert!(f.success());
     }
 
+    /// A stride need not be a whole number of player ticks (a learned 0.818 s step makes a
+    /// 1.636 s stride, 163.6 ticks of 10 ms). The walk still plays every stride asked for: it
+    /// lasts as much longer than the 0.8 s gait's as its start segment, strides and stop
+    /// segment are longer (settling, ramp and hold are the same), and walks its own longer
+    /// planned distance. (The rollout used to ask for the stop after a whole number of ticks
+    /// per stride, inside the second-to-last stride: one stride short, 89 % of the distance.)
+    #[test]
+    fn a_stride_of_a_fractional_number_of_ticks_is_played_as_often_as_asked() {
+        let model = BipedModel::default_re();
+        let mut slower = model.clone();
+        slower.description.gait.step_period = 0.818;
+        let world = World::nominal(&model, DEFAULT_KP, DEFAULT_KD);
+        let cfg = WalkConfig {
+            strides: 4,
+            ..WalkConfig::default()
+        };
+        let walk = |m: &BipedModel| {
+            let bytes = nominal_table(m);
+            let t = shared::decode(&bytes).unwrap();
+            let segment = |s: Option<&shared::Segment<'_>>| s.map_or(0.0, |s| s.duration_us as f64);
+            let played_us = segment(t.start.as_ref())
+                + f64::from(cfg.strides) * t.stride.duration_us as f64
+                + segment(t.stop.as_ref());
+            let f = simulate(&model, &bytes, &world, &cfg).unwrap().figures;
+            (f, played_us * 1e-6, t.stride.duration_us)
+        };
+        let (nominal, nominal_s, nominal_stride) = walk(&model);
+        let (slow, slow_s, slow_stride) = walk(&slower);
+        assert_eq!(nominal_stride % cfg.tick_us, 0);
+        assert_ne!(slow_stride % cfg.tick_us, 0, "{slow_stride} µs");
+        let longer = slow.simulated_s - nominal.simulated_s;
+        assert!(
+            (longer - (slow_s - nominal_s)).abs() <= 0.02,
+            "walk {longer} s longer, its segments {} s",
+            slow_s - nominal_s
+        );
+        assert_eq!(slow.fell_at, None);
+        assert!(slow.success(), "{slow:?}");
+    }
+
     /// Every figure but the wall time, bit for bit.
     fn same_walk(a: &learner::sim::WalkFigures, b: &learner::sim::WalkFigures) -> bool {
         let mut b = b.clone();

@@ -1,7 +1,7 @@
 //! Simulation before the robot (DESIGN.md §9, issue \[simulator\], docs/simulator.md): a gait
 //! table walked in MuJoCo, with the goals of each tick computed by the player itself.
 //!
-//! - [`mjcf()`]: the MJCF of the learner's [`BipedModel`] in a
+//! - [`mjcf()`]: the MJCF of the learner's [`BipedModel`](crate::model::BipedModel) in a
 //!   [`World`] (servo gains, friction, masses, floor tilt, physics step): one pure function;
 //! - [`Randomisation`]: the seeded, documented ranges of a randomised trial; a trial replays
 //!   exactly from its seed;
@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 pub use mjcf::{mjcf, World, DEFAULT_ARMATURE, DEFAULT_KD, DEFAULT_KP};
 
-use crate::model::{BipedModel, N_JOINTS};
+use crate::model::N_JOINTS;
 
 /// A walk has fallen when the trunk's up axis leans more than this from the vertical (rad).
 pub const FALL_TILT: f64 = 0.5;
@@ -200,19 +200,16 @@ pub fn dead_band_target(goal: f64, q: f64, dead_band: f64) -> f64 {
     }
 }
 
-/// Planned forward distance of a walk of `strides` strides of `model`: the start half step
-/// moves the feet from `start_gap` (left sole ahead of the right, m) to `stride_gap`, each
-/// stride moves both feet two steps, the stop half step brings the feet from `stride_gap` to
-/// `stop_gap`. The trunk ends above the feet's mid-point, as it started.
-pub fn planned_distance(
-    model: &BipedModel,
-    strides: u32,
-    start_gap: f64,
-    stride_gap: f64,
-    stop_gap: f64,
-) -> f64 {
-    let step = model.description.gait.step_length;
-    (stride_gap - start_gap) / 2.0 + 2.0 * step * f64::from(strides) + (stride_gap - stop_gap) / 2.0
+/// Planned forward distance of a walk of `strides` strides: the start half step moves the feet
+/// from `start_gap` (left sole ahead of the right, m) to `stride_gap`, each stride moves both
+/// feet two steps of `stride_gap` (at the stride's first sample the trailing foot lifts off one
+/// step behind the stance foot), the stop half step brings the feet from `stride_gap` to
+/// `stop_gap`. The trunk ends above the feet's mid-point, as it started. All from the table's
+/// own poses: a learned genome's step is not the robot file's.
+pub fn planned_distance(strides: u32, start_gap: f64, stride_gap: f64, stop_gap: f64) -> f64 {
+    (stride_gap - start_gap) / 2.0
+        + 2.0 * stride_gap * f64::from(strides)
+        + (stride_gap - stop_gap) / 2.0
 }
 
 /// Writes `bytes` to `path` through a temporary file beside it and a rename, so no reader ever
@@ -229,6 +226,7 @@ pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), Stri
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::BipedModel;
 
     #[test]
     fn a_trial_replays_from_its_seed_and_stays_in_its_ranges() {
@@ -272,11 +270,13 @@ mod tests {
 
     #[test]
     fn the_planned_distance_adds_the_half_steps_to_the_strides() {
-        let model = BipedModel::default_re();
         // Feet together at both ends, left 0.08 m ahead at the stride's sample 0: the trunk
         // moves 0.04 m in each half step and 2 × 0.08 m per stride.
-        let d = planned_distance(&model, 10, 0.0, 0.08, 0.0);
+        let d = planned_distance(10, 0.0, 0.08, 0.0);
         assert!((d - (0.04 + 1.6 + 0.04)).abs() < 1e-12);
+        // A learned genome's longer step counts (the robot file's 0.08 m does not).
+        let d = planned_distance(10, 0.0, 0.0818, 0.0);
+        assert!((d - (0.0409 + 1.636 + 0.0409)).abs() < 1e-12);
     }
 
     #[test]

@@ -204,7 +204,7 @@ pub fn simulate(
         ),
         None => stride_gap,
     };
-    let planned = planned_distance(model, cfg.strides, start_gap, stride_gap, stop_gap);
+    let planned = planned_distance(cfg.strides, start_gap, stride_gap, stop_gap);
 
     // Standing at rest: the first pose, soles 0.5 mm above the floor, held for settle_s.
     let q0 = first_sample(&table);
@@ -244,6 +244,8 @@ pub fn simulate(
         .map_err(|e| SimError::Player(e.to_string()))?;
 
     let stride_ticks = (u64::from(table.stride.duration_us) / u64::from(cfg.tick_us)).max(1);
+    let stop_after_us =
+        u64::from(cfg.strides.saturating_sub(1)) * u64::from(table.stride.duration_us);
     let mut fig = WalkFigures {
         planned_distance: planned,
         distance: 0.0,
@@ -280,7 +282,13 @@ pub fn simulate(
         let _ = player.tick(&mut buf);
         if player.state() == State::Playing {
             playing_ticks += 1;
-            if playing_ticks == u64::from(cfg.strides.saturating_sub(1)) * stride_ticks + 1 {
+            // The stop is asked for on the first tick of the last stride, counted in µs as the
+            // player's timeline counts: a stride need not be a whole number of ticks (a learned
+            // 0.818 s step is 163.6 ticks a stride), and a count of whole ticks per stride would
+            // ask for it before the second-to-last stride ended, one stride too early. The first
+            // playing tick carries only what was left of the start segment's last tick, so the
+            // stride's clock reads at least `(playing_ticks − 1)` whole ticks.
+            if (playing_ticks - 1) * u64::from(cfg.tick_us) >= stop_after_us {
                 player.stop();
             }
         }
