@@ -490,8 +490,10 @@ pub(crate) struct Legs {
 }
 
 /// Places the upright trunk so that the whole-body centre of mass reaches `target`: fixed-point
-/// iteration from `trunk` on the centre-of-mass error (at most 30 steps, to 1e-10 m), legs by
-/// [`legs_ik`], kinematics from the `root` foot. Returns the joint angles, the trunk origin and
+/// iteration from `trunk` on the centre-of-mass error (at most 30 steps, to 1e-10 m), each
+/// iterate's centre of mass from the legs' sines and cosines ([`leg_ik_sin_cos`],
+/// [`whole_com_sc`]) with kinematics from the `root` foot, the angles by [`legs_ik`] at the
+/// last iterate. Returns the joint angles, the trunk origin and
 /// the hip-to-ankle reach the legs needed.
 pub(crate) fn trunk_for_com(
     model: &BipedModel,
@@ -562,51 +564,39 @@ pub(crate) fn trunk_for_com_warm(
         prev = Some((p, com));
         p += step;
     }
-    let (q, _) = legs_ik(
-        last,
-        legs.left_sole,
-        legs.right_sole,
-        legs.sole,
-        legs.hip_y,
-        legs.thigh,
-        legs.crus,
-    );
+    let (q, _) = legs_ik(last, legs);
     (q, p, reach)
+}
+
+/// Both legs' IK for an upright trunk whose origin (hip-line midpoint) is at `p`: the joint
+/// angles and the larger hip-to-ankle reach.
+pub(crate) fn legs_ik(p: Vector3<f64>, legs: &Legs) -> ([f64; N_JOINTS], f64) {
+    both_legs(p, legs, 0.0, leg_ik)
 }
 
 /// [`legs_ik`]'s angles as `(sin, cos)` pairs ([`leg_ik_sin_cos`]) and the larger reach.
 fn legs_ik_sin_cos(p: Vector3<f64>, legs: &Legs) -> ([(f64, f64); N_JOINTS], f64) {
-    let mut sc = [(0.0, 1.0); N_JOINTS];
+    both_legs(p, legs, (0.0, 1.0), leg_ik_sin_cos)
+}
+
+/// `leg` (from the hip to the ankle, thigh, crus) for each leg of an upright trunk at `p`, into
+/// that leg's joints; the larger reach.
+fn both_legs<T: Copy>(
+    p: Vector3<f64>,
+    legs: &Legs,
+    fill: T,
+    leg: impl Fn(Vector3<f64>, f64, f64) -> ([T; LEG_JOINTS], f64),
+) -> ([T; N_JOINTS], f64) {
+    let mut out = [fill; N_JOINTS];
     let mut reach: f64 = 0.0;
     for (side, s) in [(Side::Left, legs.left_sole), (Side::Right, legs.right_sole)] {
         let hip = p + Vector3::new(0.0, side.sign() * legs.hip_y, 0.0);
-        let (pairs, r) = leg_ik_sin_cos(s - legs.sole - hip, legs.thigh, legs.crus);
-        sc[side.first_joint()..side.first_joint() + LEG_JOINTS].copy_from_slice(&pairs);
+        let ankle = s - legs.sole;
+        let (values, r) = leg(ankle - hip, legs.thigh, legs.crus);
+        out[side.first_joint()..side.first_joint() + LEG_JOINTS].copy_from_slice(&values);
         reach = reach.max(r);
     }
-    (sc, reach)
-}
-
-/// Both legs' IK for an upright trunk whose origin (hip-line midpoint) is at `p`.
-pub(crate) fn legs_ik(
-    p: Vector3<f64>,
-    left_sole: Vector3<f64>,
-    right_sole: Vector3<f64>,
-    sole: Vector3<f64>,
-    hip_y: f64,
-    thigh: f64,
-    crus: f64,
-) -> ([f64; N_JOINTS], f64) {
-    let mut q = [0.0; N_JOINTS];
-    let mut reach: f64 = 0.0;
-    for (side, s) in [(Side::Left, left_sole), (Side::Right, right_sole)] {
-        let hip = p + Vector3::new(0.0, side.sign() * hip_y, 0.0);
-        let ankle = s - sole;
-        let (angles, r) = leg_ik(ankle - hip, thigh, crus);
-        q[side.first_joint()..side.first_joint() + LEG_JOINTS].copy_from_slice(&angles);
-        reach = reach.max(r);
-    }
-    (q, reach)
+    (out, reach)
 }
 
 /// The evaluator of offsets from the nominal gait of `model` (the default origin), with the
@@ -741,8 +731,7 @@ mod tests {
             let mut data = BipedData::new(&m);
             let (sc, reach_sc) = legs_ik_sin_cos(p, &legs);
             let fast = whole_com_sc(&m, &data, &sc, root, flat(sole));
-            let (q, reach) = legs_ik(p, legs.left_sole, legs.right_sole, legs.sole,
-                legs.hip_y, legs.thigh, legs.crus);
+            let (q, reach) = legs_ik(p, &legs);
             forward_kinematics(&m, &mut data, &q, root, flat(sole));
             prop_assert_eq!(reach.to_bits(), reach_sc.to_bits());
             prop_assert!((fast - data.whole_com).norm() < 1e-14, "{fast} vs {}", data.whole_com);

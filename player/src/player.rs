@@ -288,6 +288,13 @@ impl<'t, const N: usize> Player<'t, N> {
         self.ticks
     }
 
+    /// The stride being played, 0 for the first (meaningful in [`State::Playing`] and
+    /// [`State::FinishingStep`]): the player's own clock, in µs, so a stride need not be a
+    /// whole number of ticks.
+    pub fn stride_index(&self) -> u32 {
+        self.stride_index
+    }
+
     /// Commanded angle per joint after the last tick, rad (after position and velocity limits,
     /// before the tick mapping).
     pub fn commanded(&self) -> &[f32] {

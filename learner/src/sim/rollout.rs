@@ -244,8 +244,6 @@ pub fn simulate(
         .map_err(|e| SimError::Player(e.to_string()))?;
 
     let stride_ticks = (u64::from(table.stride.duration_us) / u64::from(cfg.tick_us)).max(1);
-    let stop_after_us =
-        u64::from(cfg.strides.saturating_sub(1)) * u64::from(table.stride.duration_us);
     let mut fig = WalkFigures {
         planned_distance: planned,
         distance: 0.0,
@@ -269,7 +267,6 @@ pub fn simulate(
     let mut pending: std::collections::VecDeque<[f64; N_JOINTS]> =
         std::collections::VecDeque::with_capacity(latency + 1);
     let mut goal = q0;
-    let mut playing_ticks = 0u64;
     let mut stopped_at: Option<u64> = None;
     let hold_ticks = (cfg.hold_s / tick_s).round() as u64;
     let mut foot_down = [true; 2];
@@ -280,20 +277,13 @@ pub fn simulate(
         tick += 1;
         // The player's tick: exactly its goals.
         let _ = player.tick(&mut buf);
-        if player.state() == State::Playing {
-            playing_ticks += 1;
-            // The stop is asked for on the first tick of the last stride, counted in µs as the
-            // player's timeline counts: a stride need not be a whole number of ticks (a learned
-            // 0.818 s step is 163.6 ticks a stride), and a count of whole ticks per stride would
-            // ask for it before the second-to-last stride ended, one stride too early. The first
-            // playing tick carries only what was left of the start segment's last tick, so the
-            // stride's clock reads at least `(playing_ticks − 1)` whole ticks.
-            if (playing_ticks - 1) * u64::from(cfg.tick_us) >= stop_after_us {
-                player.stop();
-            }
-        }
-        if player.state() == State::FinishingStep && cfg.strides == 0 {
-            // nothing: stop was requested above on the first playing tick
+        // The stop is asked for in the last stride, as the player's own clock counts strides: a
+        // stride need not be a whole number of ticks (a learned 0.818 s step is 163.6 ticks a
+        // stride), and counting whole ticks per stride here asked for it one stride early.
+        if player.state() == State::Playing
+            && player.stride_index().saturating_add(1) >= cfg.strides
+        {
+            player.stop();
         }
         if matches!(
             player.state(),
