@@ -12,8 +12,9 @@
 //!
 //! - columns 0–9 of key pose `i`: the offset `q_{i,j}` of joint `j`, `u · s_{i,j}` rad, with
 //!   `s_{i,j}` the measured half-width over which that single offset keeps the default gait
-//!   feasible ([`GenomeSpace::measure_offset_scales`]), so every coordinate of the box can
-//!   matter;
+//!   feasible ([`GenomeSpace::measure_offset_scales`]) divided by `√30`
+//!   ([`GenomeSpace::offset_half_widths`]), so that every coordinate of the box can matter and the
+//!   box as a whole stays mostly feasible;
 //! - column 10: CoM height → foot spacing → double-support share (key poses 1, 2, 3);
 //! - column 11: step period → swing apex → swing-arc exponent.
 //!
@@ -215,6 +216,19 @@ pub const DEFAULT_RE_RANGES: [(f64, f64); 6] = [
 /// Largest offset scale (rad) [`GenomeSpace::default_re`] measures: ten AX-12A ticks.
 pub const OFFSET_SCALE_CAP: f64 = 0.05;
 
+/// Factor `1/√30` from each key-pose offset's single-offset feasible half-width to its range in
+/// the genome ([`GenomeSpace::offset_half_widths`]). Each half-width is measured with the other 29
+/// offsets at zero; drawn together, 30 offsets at those widths add up (their effects on the
+/// swing foot's clearance and placement sum like independent terms, about `√30` times one),
+/// so the full-width box was almost all infeasible: 6 of 300 uniform draws with the default
+/// physical genes, median Υ 2.36 of the feasible against the nominal's 1.10. Shrunk by `√30`,
+/// 296 of 300 are feasible (a cap of 10 mrad instead: 94, of 5 mrad: 173). Over seeds 1–5
+/// of the default `learn` the shrunk box gives Υ −19.8 to −21.5 % and mean Σ|τ| −10.5 to
+/// −13.2 % against the nominal, where the full-width box gave −9.6 % and −2.7 % on seed 1:
+/// the search spent its budget on infeasible offsets instead of the physical genes (ninth
+/// session, `examples/offset_box.rs`).
+pub const OFFSET_BOX_SHRINK: f64 = 0.182_574_185_835_055_37;
+
 impl GenomeSpace {
     /// The genome of `model` with `ranges[k] = (low, high)` for [`Gene::ALL`]`[k]` around the
     /// model's own gait settings, the target speed of the model's nominal gait, and offset
@@ -249,11 +263,11 @@ impl GenomeSpace {
         }
     }
 
-    /// The default robot's genome: [`DEFAULT_RE_RANGES`], the nominal's speed, and offset
-    /// scales measured by [`GenomeSpace::measure_offset_scales`] with a 50 mrad cap.
+    /// The default robot's genome: [`DEFAULT_RE_RANGES`], the nominal's speed, and the offset
+    /// scales of [`GenomeSpace::offset_half_widths`] with a 50 mrad cap.
     pub fn default_re() -> Result<Self, PlanError> {
         let model = BipedModel::default_re();
-        let scales = Self::measure_offset_scales(&model, OFFSET_SCALE_CAP)?;
+        let scales = Self::offset_half_widths(&model, OFFSET_SCALE_CAP)?;
         Ok(Self::new(model, DEFAULT_RE_RANGES, scales))
     }
 
@@ -426,6 +440,16 @@ impl GenomeSpace {
                 error,
             }),
         }
+    }
+
+    /// The genome's offset half-widths (rad): each single offset's feasible half-width
+    /// ([`GenomeSpace::measure_offset_scales`], capped at `cap`) divided by `√n`, `n` = 30 the
+    /// number of offsets ([`OFFSET_BOX_SHRINK`]).
+    pub fn offset_half_widths(model: &BipedModel, cap: f64) -> Result<Vec<f64>, PlanError> {
+        Ok(Self::measure_offset_scales(model, cap)?
+            .into_iter()
+            .map(|s| s * OFFSET_BOX_SHRINK)
+            .collect())
     }
 
     /// Measures, for each key-pose offset alone, the half-width (rad) over which the default
@@ -804,28 +828,28 @@ mod plan_tests {
 
     /// Tolerance on the planner's final pass: largest |multibody ZMP − LIPM reference| over
     /// the fine grid, the planner's own ([`crate::planner::ZMP_TRACKING_TOLERANCE`]: it goes
-    /// on correcting while a plan is that far off). The default gait tracks to 0.51 mm.
+    /// on correcting while a plan is that far off). The default gait tracks to 0.35 mm.
     const ZMP_TRACKING_TOLERANCE: f64 = crate::planner::ZMP_TRACKING_TOLERANCE;
 
     #[test]
-    fn a_corner_genome_gets_the_passes_it_needs_and_the_default_keeps_four() {
-        // Lowest CoM and period, widest feet, longest double support, highest apex and the
-        // sharpest lift-off (exponent 1.3): four corrections left it 8.9 mm off its reference,
-        // which the random property drew at about 1 case in 200 and failed.
+    fn a_corner_genome_gets_the_passes_it_needs_and_the_default_keeps_two() {
+        // Lowest CoM and period, widest feet, longest double support, the apex at its default
+        // and the sharpest lift-off (exponent 1.3): two damped corrections leave it 4.9 mm off
+        // its reference (one of 22 such plans among 1 435 plannable genomes, ninth session).
         let s = GenomeSpace::new(BipedModel::default_re(), DEFAULT_RE_RANGES, vec![0.01; 30]);
         let mut x = vec![0.0; KEY_POSES * COLUMNS];
-        for (g, v) in Gene::ALL.iter().zip([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0]) {
+        for (g, v) in Gene::ALL.iter().zip([-1.0, 1.0, 1.0, -1.0, 0.0, -1.0]) {
             x[g.index()] = v;
         }
         let (_, gait) = s.plan(&x).unwrap();
         let e = &gait.zmp_error_per_pass;
-        assert!(e.len() > 5 && e[4] >= ZMP_TRACKING_TOLERANCE, "{e:?}");
+        assert!(e.len() > 3 && e[2] >= ZMP_TRACKING_TOLERANCE, "{e:?}");
         assert!(*e.last().unwrap() < ZMP_TRACKING_TOLERANCE, "{e:?}");
         let (_, nominal) = s.plan(&vec![0.0; KEY_POSES * COLUMNS]).unwrap();
         assert_eq!(
             nominal.zmp_error_per_pass.len(),
-            5,
-            "the plain LIPM and 4 corrections"
+            3,
+            "the plain LIPM and 2 corrections"
         );
     }
 

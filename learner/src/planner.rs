@@ -13,7 +13,8 @@
 //! 4. Joint velocities and accelerations by central differences on the fine grid, the multibody
 //!    ZMP of (2)–(3) by [`multibody_zmp`] (the inverse dynamics without the outputs the ZMP
 //!    does not need), and its error `e` from the reference; the LIPM is solved again for
-//!    `p_ref − e_total`; a few passes.
+//!    `p_ref − γ e_total` ([`ZMP_CORRECTION_GAIN`]); two passes by default, more while the
+//!    plan is still [`ZMP_TRACKING_TOLERANCE`] or further off.
 //!
 //! The first step (left stance) is planned; the second is its mirror image shifted by one step.
 #![deny(clippy::float_cmp)]
@@ -63,6 +64,17 @@ impl fmt::Display for PlanError {
 
 impl std::error::Error for PlanError {}
 
+/// Gain `γ` of the ZMP correction between passes: the LIPM reference of the next pass is
+/// `p_ref − γ Σ e`, with `e` each pass's multibody ZMP error (a damped fixed-point iteration).
+/// With the plain sum (`γ = 1`) the error only shrinks by about 0.44 a pass and alternates in
+/// sign: the multibody ZMP answers a shift of the LIPM reference by more than the shift (the
+/// legs' own inertia adds to the pendulum's), so the full correction overshoots. Measured over
+/// the 729 points of the 3⁶ grid (ends and middle) of the default ranges and 1 000 random
+/// genomes (1 435 plannable): with `γ = 0.8` two corrections leave 0.53 mm on average (at most
+/// 2.42 mm) and 22 plans need a third, where `γ = 1` needed four for 0.73 mm and up to seven
+/// passes; `γ` 0.7 and 0.75 do about as well, 0.6 and 1.3 worse (ninth session).
+pub const ZMP_CORRECTION_GAIN: f64 = 0.8;
+
 /// Fewest fine-grid points per step the planner uses (4 ms at the default 0.8 s step); the
 /// fine grid has a whole number of points per table sample.
 pub const FINE_POINTS_PER_STEP: usize = 200;
@@ -97,11 +109,11 @@ pub struct PlanConfig {
 }
 
 /// Largest |multibody ZMP − LIPM reference| over the stride's fine grid that the planner
-/// accepts after its `passes` corrections without going on (m). The corrections shrink the
-/// error by about half a pass; 4 passes leave the default gait at 0.51 mm, but 0.45 % of random
-/// genomes in the default ranges (sixth session, 2 681 plannable of 3 000) and 53 points of
-/// the 3⁶ grid over the ranges' ends and defaults — a low swing exponent's jump in lift-off
-/// acceleration with a long double support — at up to 4.6 and 8.9 mm.
+/// accepts after its `passes` corrections without going on (m). Two damped corrections
+/// ([`ZMP_CORRECTION_GAIN`]) leave the default gait at 0.35 mm, but 22 of 1 435 plannable
+/// genomes (the 3⁶ grid over the default ranges' ends and middles and 1 000 random ones, ninth
+/// session) — a sharp lift-off with a long double support and a short, low step — at up to
+/// 4.9 mm; one more correction brings every one of them under 1 mm.
 pub const ZMP_TRACKING_TOLERANCE: f64 = 2.5e-3;
 
 impl PlanConfig {
@@ -116,7 +128,7 @@ impl PlanConfig {
             swing_apex: g.swing_apex,
             swing_exponent: 3.0,
             sub: FINE_POINTS_PER_STEP.div_ceil(GaitLayout::from_model(model).samples_per_step),
-            passes: 4,
+            passes: 2,
             max_passes: 16,
         }
     }
@@ -436,7 +448,7 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
             || (worst >= ZMP_TRACKING_TOLERANCE && pass < cfg.max_passes.max(cfg.passes));
         if more {
             for k in 0..half {
-                let e = plan_zmp[k] - zref[k];
+                let e = (plan_zmp[k] - zref[k]) * ZMP_CORRECTION_GAIN;
                 correction[k] += e;
                 correction[k + half] += Vector2::new(e.x, -e.y);
             }

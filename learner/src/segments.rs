@@ -29,7 +29,9 @@ use crate::dynamics::{inverse_dynamics, BipedData, Support};
 use crate::evaluator::hull_margin;
 use crate::gait::GaitLayout;
 use crate::model::{BipedModel, Side, GRAVITY, N_JOINTS};
-use crate::planner::{flat, trunk_for_com, Legs, NominalGait, PlanConfig, PlanError};
+use crate::planner::{
+    flat, trunk_for_com, Legs, NominalGait, PlanConfig, PlanError, ZMP_CORRECTION_GAIN,
+};
 
 /// Which half step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -308,7 +310,7 @@ pub fn plan_segment(
             };
             zmp_margin = zmp_margin.min(m);
             if pass < cfg.passes {
-                correction[k] += e;
+                correction[k] += e * ZMP_CORRECTION_GAIN;
             }
         }
     }

@@ -204,7 +204,20 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
     let d = std::env::temp_dir().join(format!("hostile-cli-genome-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let (code, err) = run(&["learn", "--max-iters", "3", "--quiet", "-o", "short"], &d);
+    // Seed 3's first population does not beat the nominal gait (seed 1's does).
+    let (code, err) = run(
+        &[
+            "learn",
+            "--seed",
+            "3",
+            "--max-iters",
+            "1",
+            "--quiet",
+            "-o",
+            "short",
+        ],
+        &d,
+    );
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("no learned gait beats the nominal gait"),
@@ -223,8 +236,8 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
         .unwrap()
         .iter()
         .all(|v| v.as_f64() == Some(0.0)));
-    // A short run that beats the nominal gait (seed 6 does at iteration 17 with the genome's
-    // default α = 0.3).
+    // A short run that beats the nominal gait (seed 6 does, by 8.7 % in 20 iterations with the
+    // genome's default α = 0.3).
     let (code, err) = run(
         &[
             "learn",
@@ -319,11 +332,12 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
 
 /// A search can concentrate where the stride just plans and the start and stop half steps do
 /// not (the legs' reach, a hip pitch limit): with α = 0.5, seed 2 and 110 iterations, none of
-/// the 16 best candidates gives a valid table (the legs would need 0.161 m, they have 0.160 m). The run used to end with no table at all (exit 1), then wrote the nominal gait;
-/// now it writes the best candidate moved toward the nominal gait (`TOWARD_NOMINAL`: here the
-/// whole genome × 0.75), scored like any candidate, and says so. If a change to the search or
-/// the planner moves this run elsewhere, find another such run (`learn --alpha 0.4` or `0.5`
-/// over a few seeds) rather than dropping the test.
+/// the 16 best candidates gives a valid table (the start or stop half step of the best needs
+/// 0.161 m of leg from hip to ankle, the legs have 0.160 m). The run used to end with no table at all (exit 1),
+/// then wrote the nominal gait; now it writes the best candidate moved toward the nominal gait
+/// (`TOWARD_NOMINAL`: here the whole genome × 0.75), scored like any candidate, and says so. If
+/// a change to the search or the planner moves this run elsewhere, find another such run
+/// (`learn --alpha 0.4` or `0.5` over a few seeds) rather than dropping the test.
 #[test]
 fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_the_nominal() {
     let d = std::env::temp_dir().join(format!("hostile-cli-no-table-{}", std::process::id()));
@@ -345,7 +359,7 @@ fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("none of the 16 best candidates gives a valid table")
-            && err.contains("out of reach")
+            && (err.contains("out of reach") || err.contains("is outside"))
             && err.contains("writing candidate 0 moved toward the nominal gait"),
         "this run no longer reproduces the case (see the doc comment): {err}"
     );

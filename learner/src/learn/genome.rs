@@ -88,7 +88,7 @@ pub fn largest_table_difference(
 /// scales measured on the robot's nominal gait.
 pub fn genome_space(model: BipedModel, config: &LearnConfig) -> Result<GenomeSpace, ConfigError> {
     let cap = config.genome.offset_scale_cap;
-    let scales = GenomeSpace::measure_offset_scales(&model, cap).map_err(|e| {
+    let scales = GenomeSpace::offset_half_widths(&model, cap).map_err(|e| {
         ConfigError::Invalid(format!(
             "nominal gait for robot {}: {e}",
             model.description.name
