@@ -71,7 +71,7 @@ impl std::error::Error for PlanError {}
 /// legs' own inertia adds to the pendulum's), so the full correction overshoots. Measured over
 /// the 729 points of the 3⁶ grid (ends and middle) of the default ranges and 1 000 random
 /// genomes (1 435 plannable): with `γ = 0.8` two corrections leave 0.53 mm on average (at most
-/// 2.42 mm) and 22 plans need a third, where `γ = 1` needed four for 0.73 mm and up to seven
+/// 2.42 mm) and 22 plans need a third, where `γ = 1` needed four for 0.73 mm and up to six
 /// passes; `γ` 0.7 and 0.75 do about as well, 0.6 and 1.3 worse (ninth session).
 pub const ZMP_CORRECTION_GAIN: f64 = 0.8;
 

@@ -31,7 +31,8 @@ fn default_run_beats_the_nominal_gait_and_tables_are_deterministic() {
     assert_eq!(m["space"], "genome");
     let change = |k: &str| m["change_vs_nominal"][k].as_f64().unwrap();
     // Issue 11's targets: Υ at least 15 % and the mean Σ|τ| at least 10 % below the nominal's
-    // (this run: −22.3 % and −13.7 %; seeds 1–5 all meet both, ninth session).
+    // (this run: −22.6 % and −14.0 %; seeds 1–10 all meet both at the default α = 0.2, ninth
+    // session).
     assert!(change("upsilon") <= -0.15, "{m}");
     assert!(change("mean_torque_sum") <= -0.10, "{m}");
     assert!(m["learned"]["feasible"].as_bool().unwrap());

@@ -57,7 +57,7 @@ pub struct LearnArgs {
     /// Weight β_g of the global (ZMP) reward (default 0.5).
     #[arg(long, allow_hyphen_values = true)]
     pub beta_g: Option<f64>,
-    /// Learning rate α of the whole-density update (8)/(10) (default: 0.3 on the genome, 0.2 on
+    /// Learning rate α of the whole-density update (8)/(10) (default: 0.2 on the genome and on
     /// the offsets, both measured; the paper's 0.01 is too slow for it, docs/eda_s_q.md §3.1,
     /// §7).
     #[arg(long, allow_hyphen_values = true)]
@@ -201,7 +201,7 @@ mod tests {
         assert_eq!(c.snapshot_at, vec![1, 30]);
         assert_eq!(c.eda_s_q.alpha, Some(0.2));
         assert!((c.alpha() - 0.2).abs() < 1e-15);
-        assert!((parse(&[]).resolve().unwrap().alpha() - 0.3).abs() < 1e-15);
+        assert!((parse(&[]).resolve().unwrap().alpha() - 0.2).abs() < 1e-15);
         let offsets = parse(&["--space", "offsets"]).resolve().unwrap();
         assert!((offsets.alpha() - 0.2).abs() < 1e-15);
         std::fs::remove_dir_all(&dir).unwrap();

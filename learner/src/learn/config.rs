@@ -20,11 +20,13 @@ pub const DEFAULT_RE_DELTA_W: f64 = 1e-4;
 pub const DEFAULT_GENOME_DELTA_W: f64 = 0.1;
 
 /// Default learning rate `α` of the whole-density update (8)/(10) on the genome space:
-/// measured on the default robot over 30 seeds × 200 iterations × 8 (docs/eda_s_q.md §7),
-/// α = 0.3 ends at a lower median best Υ than 0.2 (0.9575 against 0.9783, p = 0.014) and
-/// reaches the nominal's Υ sooner (median iteration 45.5 against 68, p = 2·10⁻⁵). The offsets
+/// measured on the default robot, 200 iterations × 8 (docs/eda_s_q.md §7). On the √30 offset
+/// box (ninth session), seeds 1–10 of `learn --alpha A`: median best Υ 0.870 at α = 0.2
+/// (worst 0.890, lower than α = 0.3 on 8 of the 10 seeds), 0.880 at 0.15, 0.883 at 0.3 (worst
+/// 0.946), 0.906 at 0.1, 0.930 at 0.5. On the former full-width box (seventh session, 30
+/// seeds) α = 0.3 had been better than 0.2 (0.9575 against 0.9783, p = 0.014). The offsets
 /// space keeps [`eda_s_q::DEFAULT_WHOLE_DENSITY_ALPHA`] (0.2), measured there.
-pub const DEFAULT_GENOME_ALPHA: f64 = 0.3;
+pub const DEFAULT_GENOME_ALPHA: f64 = 0.2;
 
 /// Every setting of one learning run. Field names are the TOML keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -178,7 +180,7 @@ pub struct GenomeConfig {
     /// Walking speed (m/s), searched with `speed = "free"` only.
     pub speed: [f64; 2],
     /// Largest offset scale (rad): each key-pose offset's range is its measured single-offset
-    /// feasible half-width, at most this.
+    /// feasible half-width, at most this, divided by √30 (`genome::OFFSET_BOX_SHRINK`).
     pub offset_scale_cap: f64,
 }
 
@@ -574,9 +576,9 @@ mod tests {
         assert_eq!(c.consecutive, 4);
         let s = c.solver().unwrap();
         assert_eq!(s.population_sizes(), (8, 4));
-        // α is the whole-density reading's, measured per space (docs/eda_s_q.md §3.1, §7): 0.3
-        // on the genome (the default space), 0.2 on the offsets; the rest are the paper's.
-        assert_eq!(s.rates(), (0.3, 0.1, 0.5, 0.5));
+        // α is the whole-density reading's, measured per space (docs/eda_s_q.md §3.1, §7): 0.2
+        // on both (the genome's measured on its √30 offset box); the rest are the paper's.
+        assert_eq!(s.rates(), (0.2, 0.1, 0.5, 0.5));
         let offsets = LearnConfig {
             space: SearchSpace::Offsets,
             ..c
