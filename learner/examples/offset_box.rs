@@ -7,7 +7,7 @@ use learner::genome::{
     GenomeProblem, GenomeSpace, COLUMNS, DEFAULT_RE_RANGES, KEY_POSES, OFFSET_BOX_SHRINK,
     OFFSET_SCALE_CAP,
 };
-use learner::model::BipedModel;
+use learner::model::{BipedModel, N_JOINTS};
 use learner::problem::{Evaluation, Problem};
 
 fn main() {
@@ -18,7 +18,7 @@ fn main() {
     println!(
         "single-offset feasible half-widths: {:.1} to {:.1} mrad, median {:.1}",
         sorted[0] * 1e3,
-        sorted[29] * 1e3,
+        sorted[sorted.len() - 1] * 1e3,
         0.5 * (sorted[14] + sorted[15]) * 1e3
     );
     // xorshift64: a fixed, dependency-free stream of draws.
@@ -30,7 +30,7 @@ fn main() {
         (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
     let draws: Vec<Vec<f64>> = (0..300)
-        .map(|_| (0..KEY_POSES * 10).map(|_| uniform()).collect())
+        .map(|_| (0..KEY_POSES * N_JOINTS).map(|_| uniform()).collect())
         .collect();
     let sized = |f: &dyn Fn(f64) -> f64| widths.iter().map(|&w| f(w)).collect::<Vec<f64>>();
     let ways: [(&str, Vec<f64>); 5] = [
@@ -51,7 +51,7 @@ fn main() {
         for d in &draws {
             let mut x = vec![0.0; KEY_POSES * COLUMNS];
             for (i, v) in d.iter().enumerate() {
-                x[(i / 10) * COLUMNS + i % 10] = *v;
+                x[(i / N_JOINTS) * COLUMNS + i % N_JOINTS] = *v;
             }
             problem.evaluate(&x, &mut out);
             if out.feasible {

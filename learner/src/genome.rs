@@ -222,9 +222,9 @@ pub const OFFSET_SCALE_CAP: f64 = 0.05;
 /// swing foot's clearance and placement sum like independent terms, about `√30` times one),
 /// so the full-width box was almost all infeasible: 6 of 300 uniform draws with the default
 /// physical genes, median Υ 2.36 of the feasible against the nominal's 1.10. Shrunk by `√30`,
-/// 296 of 300 are feasible (a cap of 10 mrad instead: 94, of 5 mrad: 173). Over seeds 1–5
-/// of the default `learn` the shrunk box gives Υ −19.8 to −21.5 % and mean Σ|τ| −10.5 to
-/// −13.2 % against the nominal, where the full-width box gave −9.6 % and −2.7 % on seed 1:
+/// 296 of 300 are feasible (a cap of 10 mrad instead: 94, of 5 mrad: 173). Over seeds 1–10
+/// of the default `learn` the shrunk box gives Υ −18.9 to −22.6 % and mean Σ|τ| −10.4 to
+/// −14.0 % against the nominal, where the full-width box gave −9.6 % and −2.7 % on seed 1:
 /// the search spent its budget on infeasible offsets instead of the physical genes (ninth
 /// session, `examples/offset_box.rs`).
 pub const OFFSET_BOX_SHRINK: f64 = 0.182_574_185_835_055_37;
@@ -830,6 +830,12 @@ mod plan_tests {
     /// the fine grid, the planner's own ([`crate::planner::ZMP_TRACKING_TOLERANCE`]: it goes
     /// on correcting while a plan is that far off). The default gait tracks to 0.35 mm.
     const ZMP_TRACKING_TOLERANCE: f64 = crate::planner::ZMP_TRACKING_TOLERANCE;
+
+    #[test]
+    fn the_offset_box_shrink_is_one_over_the_root_of_the_offset_count() {
+        let n = (KEY_POSES * N_JOINTS) as f64;
+        assert!((OFFSET_BOX_SHRINK - 1.0 / n.sqrt()).abs() < 1e-16);
+    }
 
     #[test]
     fn a_corner_genome_gets_the_passes_it_needs_and_the_default_keeps_two() {

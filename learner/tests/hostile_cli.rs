@@ -236,8 +236,8 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
         .unwrap()
         .iter()
         .all(|v| v.as_f64() == Some(0.0)));
-    // A short run that beats the nominal gait (seed 6 does, by 8.7 % in 20 iterations with the
-    // genome's default α = 0.3).
+    // A short run that beats the nominal gait (seed 6 does in 20 iterations at the genome's
+    // default α).
     let (code, err) = run(
         &[
             "learn",
