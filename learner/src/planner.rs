@@ -79,6 +79,29 @@ pub const ZMP_CORRECTION_GAIN: f64 = 0.8;
 /// fine grid has a whole number of points per table sample.
 pub const FINE_POINTS_PER_STEP: usize = 200;
 
+/// Default [`PlanConfig::coarse_stride`]: the plain-LIPM solve plans every 4th fine point.
+/// Its correction (16 mm on the default gait) is the largest and the least exact, and its
+/// trunk solves start cold, so it was a third of the planner's work; planned on every 4th
+/// point, with derivatives that match the fine grid's ([`coarse_derivatives`]) and the
+/// correction interpolated linearly, the default gait's error after the two corrections is
+/// 0.33 mm (0.35 mm with every point) and one genome evaluation costs 21 % fewer
+/// instructions. Measured over the 3⁶ grid of the default ranges' ends and middles and
+/// 1 000 random genomes (1 435 plannable), stride 1/2/3/4/6: mean final error 0.53/0.58/
+/// 0.59/0.62/0.69 mm, plans needing a third correction 22/97/105/115/135 of 1 435; a coarse
+/// second solve as well (strides 4 then 2) leaves the default gait at 0.55 mm (tenth
+/// session).
+pub const COARSE_STRIDE: usize = 4;
+
+/// Centre-of-mass error (m) below which the trunk solve's next quasi-Newton step is taken
+/// without checking it: the step's own error is the Jacobian estimate's relative error times
+/// this, far below what the ZMP's second differences of `q` can see. Measured on the default
+/// gait, against checking every step down to 1e-10 m: `q` moves by < 1e-7 rad, `q̈` by
+/// 0.013 rad/s², the final ZMP error by 0.2 µm, and the solves take 2.2 instead of 3.4
+/// centre-of-mass evaluations in the last pass; at 1e-6 m the second differences pick up
+/// noise (`q̈` 0.45 rad/s², ZMP error 0.33 → 0.47 mm), so 1e-7 keeps a factor 10 (tenth
+/// session).
+pub const TRUNK_FINISH: f64 = 1e-7;
+
 /// Settings of the planner (defaults from the robot file's `[gait]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanConfig {
@@ -106,6 +129,11 @@ pub struct PlanConfig {
     /// [`ZMP_TRACKING_TOLERANCE`] or further from its reference after `passes` (a gait whose
     /// plan meets it after `passes` is unchanged by this).
     pub max_passes: usize,
+    /// Fine-grid points between the points the first `passes` solves plan (their corrections
+    /// are interpolated onto the fine grid); the last solve, whose ZMP is checked against
+    /// [`ZMP_TRACKING_TOLERANCE`], and any further ones, plan every point. 1 plans every
+    /// point in every pass. Must divide the fine points per step, or every pass is fine.
+    pub coarse_stride: usize,
 }
 
 /// Largest |multibody ZMP − LIPM reference| over the stride's fine grid that the planner
@@ -130,6 +158,7 @@ impl PlanConfig {
             sub: FINE_POINTS_PER_STEP.div_ceil(GaitLayout::from_model(model).samples_per_step),
             passes: 2,
             max_passes: 16,
+            coarse_stride: COARSE_STRIDE,
         }
     }
 
@@ -359,7 +388,18 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
     let mut last_target = vec![Vector3::zeros(); half];
     let mut com_fine = vec![Vector2::zeros(); n];
     let mut pass = 0;
+    // Stride of the previous pass (0 before the first): the points it planned are its
+    // multiples, the warm start of every other point.
+    let mut prev_stride = 0;
+    let mut increment = vec![Vector2::zeros(); n];
     loop {
+        // The first solve alone is coarse: a coarse second one leaves the last twice the error
+        // (module constant's docs).
+        let stride = if pass == 0 && cfg.passes > 0 && half % cfg.coarse_stride.max(1) == 0 {
+            cfg.coarse_stride.max(1)
+        } else {
+            1
+        };
         // LIPM with the corrected reference.
         let px: Vec<f64> = (0..n)
             .map(|k| zref[k].x - correction[k].x - v * k as f64 * h)
@@ -373,7 +413,7 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
         for k in 0..n {
             com_fine[k] = Vector2::new(cx[k] + v * k as f64 * h, cy[k]);
         }
-        for k in 0..half {
+        for k in (0..half).step_by(stride) {
             let t = k as f64 * h;
             let target = Vector3::new(cx[k] + v * t, cy[k], cfg.com_height);
             let sw = swing_sole(t);
@@ -386,14 +426,15 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
                 crus,
             };
             // Warm start: last pass's trunk, moved by the change of target over the slope.
-            let (from, j) = if pass == 0 && k > 0 {
-                (k - 1, jac[k - 1])
+            // The first pass chains from the point before; later ones start from the nearest
+            // point the previous pass planned.
+            let from = if pass == 0 {
+                k.saturating_sub(stride)
             } else {
-                (k, jac[k])
+                k - k % prev_stride
             };
-            if pass == 0 && k > 0 {
-                jac[k] = j;
-            }
+            let j = jac[from];
+            jac[k] = j;
             let guess = if pass == 0 && k == 0 {
                 trunk[k]
             } else {
@@ -421,15 +462,32 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
                 available: thigh + crus,
             });
         }
-        for k in 0..half {
+        for k in (0..half).step_by(stride) {
             q[k + half] = model.mirror(&q[k]);
         }
-        // Multibody ZMP of the plan on the fine grid (first step; the second mirrors it).
+        // Multibody ZMP of the plan on the pass's grid (first step; the second mirrors it).
         let mut worst: f64 = 0.0;
-        for k in 0..half {
-            let (km, kp) = ((k + n - 1) % n, (k + 1) % n);
-            let qd = core::array::from_fn(|j| (q[kp][j] - q[km][j]) / (2.0 * h));
-            let qdd = core::array::from_fn(|j| (q[kp][j] - 2.0 * q[k][j] + q[km][j]) / (h * h));
+        let hs = h * stride as f64;
+        for k in (0..half).step_by(stride) {
+            let (km, kp) = ((k + n - stride) % n, (k + stride) % n);
+            let (qd, qdd) = if stride == 1 {
+                let qd = core::array::from_fn(|j| (q[kp][j] - q[km][j]) / (2.0 * hs));
+                let qdd =
+                    core::array::from_fn(|j| (q[kp][j] - 2.0 * q[k][j] + q[km][j]) / (hs * hs));
+                (qd, qdd)
+            } else {
+                coarse_derivatives(
+                    [
+                        &q[(k + n - 2 * stride) % n],
+                        &q[km],
+                        &q[k],
+                        &q[kp],
+                        &q[(k + 2 * stride) % n],
+                    ],
+                    hs,
+                    stride,
+                )
+            };
             // The ZMP does not depend on the support (only the reaction split does).
             plan_zmp[k] = multibody_zmp(
                 model,
@@ -447,16 +505,27 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
         let more = pass < cfg.passes
             || (worst >= ZMP_TRACKING_TOLERANCE && pass < cfg.max_passes.max(cfg.passes));
         if more {
-            for k in 0..half {
+            for k in (0..half).step_by(stride) {
                 let e = (plan_zmp[k] - zref[k]) * ZMP_CORRECTION_GAIN;
-                correction[k] += e;
-                correction[k + half] += Vector2::new(e.x, -e.y);
+                increment[k] = e;
+                increment[k + half] = Vector2::new(e.x, -e.y);
+            }
+            // Between a coarse pass's points, the correction is interpolated linearly.
+            for (k, c) in correction.iter_mut().enumerate() {
+                let (k0, r) = (k - k % stride, k % stride);
+                *c += if r == 0 {
+                    increment[k0]
+                } else {
+                    let e1 = increment[(k0 + stride) % n];
+                    increment[k0] + (e1 - increment[k0]) * (r as f64 / stride as f64)
+                };
             }
         }
-        for k in 0..half {
+        for k in (0..half).step_by(stride) {
             let z = plan_zmp[k];
             plan_zmp[k + half] = Vector2::new(z.x + l, -z.y);
         }
+        prev_stride = stride;
         errors.push(worst);
         if !more {
             break;
@@ -475,6 +544,31 @@ pub fn plan_nominal(model: &BipedModel, cfg: &PlanConfig) -> Result<NominalGait,
         q_fine: q,
         h,
     })
+}
+
+/// Velocities and accelerations at the middle of five points `H = stride · h` apart that agree
+/// with the fine grid's central differences (spacing `h`) to `O(H⁴)`: a central difference at
+/// `H` is `q̇ + H² q⁽³⁾/6 + …` (`q̈ + H² q⁽⁴⁾/12 + …`), the fine one has `h²` in place of `H²`,
+/// and the five-point rule is exact to `O(H⁴)`; the blend `w D₂ + (1 − w) D₄` with
+/// `w = (h/H)²` has the fine grid's leading error term.
+fn coarse_derivatives(
+    p: [&[f64; N_JOINTS]; 5],
+    hs: f64,
+    stride: usize,
+) -> ([f64; N_JOINTS], [f64; N_JOINTS]) {
+    let w = 1.0 / (stride * stride) as f64;
+    let qd = core::array::from_fn(|j| {
+        let d2 = (p[3][j] - p[1][j]) / (2.0 * hs);
+        let d4 = (p[0][j] - 8.0 * p[1][j] + 8.0 * p[3][j] - p[4][j]) / (12.0 * hs);
+        w * d2 + (1.0 - w) * d4
+    });
+    let qdd = core::array::from_fn(|j| {
+        let d2 = (p[3][j] - 2.0 * p[2][j] + p[1][j]) / (hs * hs);
+        let d4 = (-p[0][j] + 16.0 * p[1][j] - 30.0 * p[2][j] + 16.0 * p[3][j] - p[4][j])
+            / (12.0 * hs * hs);
+        w * d2 + (1.0 - w) * d4
+    });
+    (qd, qdd)
 }
 
 pub(crate) fn flat(p: Vector3<f64>) -> FootPose {
@@ -575,9 +669,13 @@ pub(crate) fn trunk_for_com_warm(
         };
         prev = Some((p, com));
         p += step;
+        if err.norm() < TRUNK_FINISH {
+            last = p;
+            break;
+        }
     }
-    let (q, _) = legs_ik(last, legs);
-    (q, p, reach)
+    let (q, r) = legs_ik(last, legs);
+    (q, p, if last == p { r } else { reach })
 }
 
 /// Both legs' IK for an upright trunk whose origin (hip-line midpoint) is at `p`: the joint
@@ -747,6 +845,70 @@ mod tests {
             forward_kinematics(&m, &mut data, &q, root, flat(sole));
             prop_assert_eq!(reach.to_bits(), reach_sc.to_bits());
             prop_assert!((fast - data.whole_com).norm() < 1e-14, "{fast} vs {}", data.whole_com);
+        }
+    }
+
+    #[test]
+    fn coarse_derivatives_match_the_fine_grids_central_differences() {
+        // q_j(t) = a_j sin(ω t + φ_j) at a 2.5 Hz harmonic of the step, fine spacing h = 3.3 ms,
+        // coarse H = 4h: the blend reproduces the fine central differences far better than a
+        // central difference at H does.
+        let (h, w) = (0.8 / 240.0, 2.0 * std::f64::consts::PI * 2.5);
+        let q = |t: f64| -> [f64; N_JOINTS] {
+            core::array::from_fn(|j| (0.1 + 0.05 * j as f64) * (w * t + j as f64).sin())
+        };
+        let t = 0.123;
+        let (qm, q0, qp) = (q(t - h), q(t), q(t + h));
+        let fine_d: [f64; N_JOINTS] = core::array::from_fn(|j| (qp[j] - qm[j]) / (2.0 * h));
+        let fine_dd: [f64; N_JOINTS] =
+            core::array::from_fn(|j| (qp[j] - 2.0 * q0[j] + qm[j]) / (h * h));
+        for (stride, gain) in [(2, 50.0), (4, 50.0), (8, 20.0)] {
+            let hs = stride as f64 * h;
+            let p: Vec<_> = (-2..=2).map(|i| q(t + i as f64 * hs)).collect();
+            let (d, dd) = coarse_derivatives([&p[0], &p[1], &p[2], &p[3], &p[4]], hs, stride);
+            for j in 0..N_JOINTS {
+                let plain_d = (p[3][j] - p[1][j]) / (2.0 * hs);
+                let plain_dd = (p[3][j] - 2.0 * p[2][j] + p[1][j]) / (hs * hs);
+                let (e, e_plain) = ((d[j] - fine_d[j]).abs(), (plain_d - fine_d[j]).abs());
+                let (ee, ee_plain) = ((dd[j] - fine_dd[j]).abs(), (plain_dd - fine_dd[j]).abs());
+                assert!(
+                    e < e_plain / gain,
+                    "stride {stride} joint {j}: {e} vs {e_plain}"
+                );
+                assert!(
+                    ee < ee_plain / gain,
+                    "stride {stride} joint {j}: {ee} vs {ee_plain}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_coarse_first_solve_plans_the_gait_every_point_would() {
+        // The coarse plain-LIPM solve only seeds the corrections: the plan after them agrees
+        // with the one planned on every point to a fraction of a servo tick (5.1 mrad) and
+        // meets the tracking tolerance.
+        let m = BipedModel::default_re();
+        let coarse = plan_nominal(&m, &PlanConfig::from_model(&m)).unwrap();
+        let fine = plan_nominal(
+            &m,
+            &PlanConfig {
+                coarse_stride: 1,
+                ..PlanConfig::from_model(&m)
+            },
+        )
+        .unwrap();
+        assert_eq!(PlanConfig::from_model(&m).coarse_stride, COARSE_STRIDE);
+        let dq = coarse
+            .q_fine
+            .iter()
+            .zip(&fine.q_fine)
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max);
+        assert!(dq < 1e-4, "{dq} rad");
+        for g in [&coarse, &fine] {
+            assert_eq!(g.zmp_error_per_pass.len(), 3);
+            assert!(*g.zmp_error_per_pass.last().unwrap() < 0.5e-3);
         }
     }
 
