@@ -772,8 +772,9 @@ pub fn inverse_dynamics_lean(
 
 /// The multibody ZMP of (2)–(3) alone, with the `root` foot flat at `root_pose`: the same value
 /// as [`inverse_dynamics`]'s `data.zmp`, bit for bit, without the velocities, the reaction
-/// split and the backward pass (which do not enter it). Also writes what
-/// [`forward_kinematics`], [`accelerations`] and [`body_wrenches`] write.
+/// split and the backward pass (which do not enter it). Writes what [`forward_kinematics`] and
+/// [`accelerations`] write and `data.zmp`; the bodies' moments enter the sums of [`zmp`] as
+/// [`body_wrenches`] computes them, without being stored.
 pub fn multibody_zmp(
     model: &BipedModel,
     data: &mut BipedData,
@@ -785,8 +786,28 @@ pub fn multibody_zmp(
 ) -> Vector2<f64> {
     forward_kinematics(model, data, q, root, root_pose);
     accelerations(model, data, qd, qdd, root);
-    body_wrenches(model, data);
-    zmp(model, data)
+    let (mut nx, mut ny, mut den) = (0.0, 0.0, 0.0);
+    for (b, body) in model.bodies.iter().enumerate() {
+        let m = body.mass;
+        if m == 0.0 {
+            continue;
+        }
+        // `body_wrenches`' moment and `zmp`'s sums, operation for operation.
+        let r = &data.rot[b];
+        let (w, al) = (r.tr_mul(&data.omega[b]), r.tr_mul(&data.alpha[b]));
+        let (ia, iw) = match data.diagonal_inertia[b] {
+            Some(d) => (d.component_mul(&al), d.component_mul(&w)),
+            None => (body.inertia * al, body.inertia * w),
+        };
+        let l = r * (ia + w.cross(&iw));
+        let (p, a) = (data.com[b], data.com_acc[b]);
+        let mz = m * (a.z + GRAVITY);
+        nx += mz * p.x - m * a.x * p.z - l.y;
+        ny += mz * p.y - m * a.y * p.z + l.x;
+        den += mz;
+    }
+    data.zmp = Vector2::new(nx / den, ny / den);
+    data.zmp
 }
 
 /// Centre of pressure (on the floor) of a foot's reaction, from its force and its moment about

@@ -201,13 +201,15 @@ pub struct NominalGait {
 /// knee, ankle pitch, ankle roll). Returns the angles and the hip-to-ankle distance; beyond
 /// reach, the knee is straight.
 pub fn leg_ik(d: Vector3<f64>, thigh: f64, crus: f64) -> ([f64; LEG_JOINTS], f64) {
-    let roll = d.y.atan2(-d.z);
+    let roll = libm::atan2(d.y, -d.z);
     let dz = -(d.y * d.y + d.z * d.z).sqrt();
     let r = (d.x * d.x + dz * dz).sqrt();
     let c2 = ((r * r - thigh * thigh - crus * crus) / (2.0 * thigh * crus)).clamp(-1.0, 1.0);
-    let knee = c2.acos();
-    let a = (-d.x).atan2(-dz);
-    let hip = a - (crus * knee.sin()).atan2(thigh + crus * knee.cos());
+    let knee = libm::acos(c2);
+    let a = libm::atan2(-d.x, -dz);
+    // sin and cos of the knee angle `acos(c2)`.
+    let knee_sin = (1.0 - c2 * c2).max(0.0).sqrt();
+    let hip = a - libm::atan2(crus * knee_sin, thigh + crus * c2);
     ([roll, hip, knee, -(hip + knee), -roll], r)
 }
 
