@@ -457,36 +457,49 @@ impl GenomeSpace {
     /// (12 steps). This is the scale that makes `u = ±1` reach the edge of the single-offset
     /// feasible set, so every coordinate of the box can matter.
     pub fn measure_offset_scales(model: &BipedModel, cap: f64) -> Result<Vec<f64>, PlanError> {
-        let (mut ev, _) = crate::planner::nominal_evaluator(model.clone())?;
+        use rayon::prelude::*;
+        let (ev, _) = crate::planner::nominal_evaluator(model.clone())?;
         let n = KEY_POSES * N_JOINTS;
-        let mut out = Evaluation::new(KEY_POSES, N_JOINTS);
-        let mut x = vec![0.0; n];
-        let mut scales = Vec::with_capacity(n);
-        for k in 0..n {
-            let mut extent = f64::INFINITY;
-            for sign in [1.0, -1.0] {
-                let (mut lo, mut hi) = (0.0, cap);
-                x[k] = sign * cap;
-                ev.evaluate(&x, &mut out);
-                if out.feasible {
-                    lo = cap;
-                } else {
-                    for _ in 0..12 {
-                        let mid = 0.5 * (lo + hi);
-                        x[k] = sign * mid;
-                        ev.evaluate(&x, &mut out);
+        // The offsets are measured independently of each other, on rayon's threads; each
+        // worker has its own evaluator (an evaluation is a pure function of its parameters,
+        // so the scales do not depend on the thread count).
+        let scales = (0..n)
+            .into_par_iter()
+            .map_init(
+                || {
+                    (
+                        ev.clone(),
+                        Evaluation::new(KEY_POSES, N_JOINTS),
+                        vec![0.0; n],
+                    )
+                },
+                |(ev, out, x), k| {
+                    let mut extent = f64::INFINITY;
+                    for sign in [1.0, -1.0] {
+                        let (mut lo, mut hi) = (0.0, cap);
+                        x[k] = sign * cap;
+                        ev.evaluate(x, out);
                         if out.feasible {
-                            lo = mid;
+                            lo = cap;
                         } else {
-                            hi = mid;
+                            for _ in 0..12 {
+                                let mid = 0.5 * (lo + hi);
+                                x[k] = sign * mid;
+                                ev.evaluate(x, out);
+                                if out.feasible {
+                                    lo = mid;
+                                } else {
+                                    hi = mid;
+                                }
+                            }
                         }
+                        extent = extent.min(lo);
                     }
-                }
-                extent = extent.min(lo);
-            }
-            x[k] = 0.0;
-            scales.push(extent);
-        }
+                    x[k] = 0.0;
+                    extent
+                },
+            )
+            .collect();
         Ok(scales)
     }
 }

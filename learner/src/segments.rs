@@ -21,7 +21,7 @@
 //! zero final velocity.
 #![deny(clippy::float_cmp)]
 
-use nalgebra::{DMatrix, DVector, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 
 use shared::timeline::stop_sample_slot;
 
@@ -83,39 +83,87 @@ fn lerp(a: Vector2<f64>, b: Vector2<f64>, u: f64) -> Vector2<f64> {
 
 /// Least-squares LIPM: minimise Σ_k (c_k − (c_{k+1} − 2c_k + c_{k−1})/(ω²h²) − p_k)² over
 /// k = 1..N−1 with c_0, c_1, c_{N−1}, c_N given.
+///
+/// Each residual involves three consecutive `c`, so the normal matrix `MᵀM` is pentadiagonal:
+/// it is formed in band storage and factored by a banded Cholesky in O(N) (the dense normal
+/// equations, O(N³), are the test's independent route). A factorisation that fails (never for
+/// `ω h > 0`: `M` has full column rank) gives zeros for the free values, as the dense route did.
 fn lipm_least_squares(p: &[f64], ends: [f64; 4], omega_h: f64) -> Vec<f64> {
     let n = p.len() - 1;
     let s = 1.0 / (omega_h * omega_h);
     let (a, b) = (-s, 1.0 + 2.0 * s);
     let free = n - 3; // c_2 .. c_{N-2}
-    let mut m = DMatrix::zeros(n - 1, free);
-    let mut rhs = DVector::zeros(n - 1);
     let mut c = vec![0.0; n + 1];
     c[0] = ends[0];
     c[1] = ends[1];
     c[n - 1] = ends[2];
     c[n] = ends[3];
     let fixed = |i: usize| i < 2 || i > n - 2;
+    // Band of MᵀM: `band[i] = [N_ii, N_i,i+1, N_i,i+2]`, and Mᵀ r.
+    let mut band = vec![[0.0; 3]; free];
+    let mut rhs = vec![0.0; free];
     for (k, &pk) in p.iter().enumerate().take(n).skip(1) {
-        let row = k - 1;
-        rhs[row] = pk;
+        let mut r = pk;
+        let mut row: [(usize, f64); 3] = [(0, 0.0); 3];
+        let mut len = 0;
         for (i, w) in [(k - 1, a), (k, b), (k + 1, a)] {
             if fixed(i) {
-                rhs[row] -= w * c[i];
+                r -= w * c[i];
             } else {
-                m[(row, i - 2)] += w;
+                row[len] = (i - 2, w);
+                len += 1;
+            }
+        }
+        for (x, &(ci, wi)) in row[..len].iter().enumerate() {
+            rhs[ci] += wi * r;
+            for &(cj, wj) in &row[x..len] {
+                band[ci][cj - ci] += wi * wj;
             }
         }
     }
-    let mt = m.transpose();
-    let normal = &mt * &m;
-    let x = normal
-        .cholesky()
-        .map(|ch| ch.solve(&(&mt * &rhs)))
-        .unwrap_or_else(|| DVector::zeros(free));
+    // Banded Cholesky N = L Lᵀ, `l[i] = [L_i,i−2, L_i,i−1, L_ii]`.
+    let mut l = vec![[0.0; 3]; free];
     for i in 0..free {
-        c[i + 2] = x[i];
+        let l2 = if i >= 2 {
+            band[i - 2][2] / l[i - 2][2]
+        } else {
+            0.0
+        };
+        let l1 = if i >= 1 {
+            let cross = if i >= 2 { l2 * l[i - 1][1] } else { 0.0 };
+            (band[i - 1][1] - cross) / l[i - 1][2]
+        } else {
+            0.0
+        };
+        let d = band[i][0] - l2 * l2 - l1 * l1;
+        if d.is_nan() || d <= 0.0 {
+            return c;
+        }
+        l[i] = [l2, l1, d.sqrt()];
     }
+    // L y = Mᵀ r, then Lᵀ x = y.
+    let mut y = rhs;
+    for i in 0..free {
+        let mut v = y[i];
+        if i >= 1 {
+            v -= l[i][1] * y[i - 1];
+        }
+        if i >= 2 {
+            v -= l[i][0] * y[i - 2];
+        }
+        y[i] = v / l[i][2];
+    }
+    for i in (0..free).rev() {
+        let mut v = y[i];
+        if i + 1 < free {
+            v -= l[i + 1][1] * y[i + 1];
+        }
+        if i + 2 < free {
+            v -= l[i + 2][0] * y[i + 2];
+        }
+        y[i] = v / l[i][2];
+    }
+    c[2..(free + 2)].copy_from_slice(&y);
     c
 }
 
@@ -383,6 +431,69 @@ mod tests {
     use super::*;
     use crate::dynamics::{forward_kinematics, FootPose};
     use crate::planner::plan_nominal;
+
+    /// The former route: the dense normal equations of the same least-squares problem.
+    fn lipm_least_squares_dense(p: &[f64], ends: [f64; 4], omega_h: f64) -> Vec<f64> {
+        use nalgebra::{DMatrix, DVector};
+        let n = p.len() - 1;
+        let s = 1.0 / (omega_h * omega_h);
+        let (a, b) = (-s, 1.0 + 2.0 * s);
+        let free = n - 3;
+        let mut m = DMatrix::zeros(n - 1, free);
+        let mut rhs = DVector::zeros(n - 1);
+        let mut c = vec![0.0; n + 1];
+        c[0] = ends[0];
+        c[1] = ends[1];
+        c[n - 1] = ends[2];
+        c[n] = ends[3];
+        let fixed = |i: usize| i < 2 || i > n - 2;
+        for (k, &pk) in p.iter().enumerate().take(n).skip(1) {
+            rhs[k - 1] = pk;
+            for (i, w) in [(k - 1, a), (k, b), (k + 1, a)] {
+                if fixed(i) {
+                    rhs[k - 1] -= w * c[i];
+                } else {
+                    m[(k - 1, i - 2)] += w;
+                }
+            }
+        }
+        let mt = m.transpose();
+        let x = (&mt * &m).cholesky().unwrap().solve(&(&mt * &rhs));
+        for i in 0..free {
+            c[i + 2] = x[i];
+        }
+        c
+    }
+
+    #[test]
+    fn the_banded_lipm_least_squares_solves_the_dense_normal_equations() {
+        // Grids and stiffnesses of the default start/stop segments (ω h ≈ 0.028, 264 points)
+        // and harder ones; a ZMP reference with steps and a ramp.
+        for (n, omega_h) in [(264, 0.028), (40, 0.3), (7, 1.5), (100, 0.01)] {
+            let p: Vec<f64> = (0..=n)
+                .map(|k| {
+                    let t = k as f64 / n as f64;
+                    if t < 0.3 {
+                        0.0
+                    } else if t < 0.6 {
+                        0.05 * (t - 0.3)
+                    } else {
+                        -0.03 + 0.01 * (7.0 * t).sin()
+                    }
+                })
+                .collect();
+            let ends = [0.001, 0.002, -0.004, -0.0045];
+            let banded = lipm_least_squares(&p, ends, omega_h);
+            let dense = lipm_least_squares_dense(&p, ends, omega_h);
+            let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (k, (x, y)) in banded.iter().zip(&dense).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-9 * scale,
+                    "n {n} ω h {omega_h} k {k}: {x} vs {y}"
+                );
+            }
+        }
+    }
 
     fn plans() -> (BipedModel, NominalGait, SegmentPlan, SegmentPlan) {
         let m = BipedModel::default_re();

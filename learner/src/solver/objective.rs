@@ -3,6 +3,9 @@
 
 use crate::problem::{Evaluation, Problem};
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
+
 type ParallelEval = Box<dyn FnMut(&[Vec<f64>], &mut [Evaluation]) + Send>;
 
 /// A [`Problem`] wrapped for solvers: evaluates populations, on worker threads if asked, and
@@ -100,17 +103,21 @@ impl<P: Problem + Clone + Send + 'static> Objective<P> {
         }
         let mut workers: Vec<P> = (0..threads).map(|_| self.problem.clone()).collect();
         self.parallel = Some(Box::new(move |pop: &[Vec<f64>], out: &mut [Evaluation]| {
-            let chunk = pop.len().div_ceil(workers.len());
+            // Each worker takes the next candidate not yet taken (candidates differ in cost:
+            // an unplannable genome returns at once, a hard one needs more planner passes),
+            // and writes its evaluation into that candidate's slot.
+            let next = AtomicUsize::new(0);
+            let slots: Vec<Mutex<&mut Evaluation>> = out.iter_mut().map(Mutex::new).collect();
+            let (next, slots) = (&next, &slots);
             std::thread::scope(|scope| {
-                for ((worker, xs), es) in workers
-                    .iter_mut()
-                    .zip(pop.chunks(chunk))
-                    .zip(out.chunks_mut(chunk))
-                {
-                    scope.spawn(move || {
-                        for (x, e) in xs.iter().zip(es.iter_mut()) {
-                            worker.evaluate(x, e);
-                        }
+                for worker in workers.iter_mut() {
+                    scope.spawn(move || loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let (Some(x), Some(slot)) = (pop.get(i), slots.get(i)) else {
+                            break;
+                        };
+                        let mut e = slot.lock().unwrap_or_else(PoisonError::into_inner);
+                        worker.evaluate(x, &mut e);
                     });
                 }
             });
