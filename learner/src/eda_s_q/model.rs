@@ -314,21 +314,27 @@ impl SplineModel {
     /// samples it: `Pro_{1,j}` directly, then (11)–(12) propagated along the chain on the fine
     /// cells (the state density per segment, carried by the normalised slice at the segment's
     /// midpoint). `out[i * joints + j] = (mean, std)`.
+    ///
+    /// The slice of `Pro_{k+1|k,j}` at a state is a 1-D spline whose control points are linear
+    /// in the conditional's, so the mixture `Σ_v m_v slice_v / ∫ slice_v` of the segments'
+    /// normalised slices (`m_v` the state mass in segment `v`) is one spline: it is formed on
+    /// the `N_w` control points and evaluated on the fine cells once, instead of once per
+    /// segment. (Each slice is normalised by its exact integral, [`Grid::integral_1d`], and the
+    /// mixture clamped at zero; the per-segment route clamped each slice before normalising,
+    /// which differs only where a slice's Catmull–Rom curve dips below zero.)
     pub fn marginal_moments(&self, fine: &FineGrid, out: &mut [(f64, f64)]) {
         let (n, cells) = (self.grid.points(), fine.cells_per_segment());
         let total_cells = fine.cells();
-        let (mut p, mut next, mut cv) = (
-            vec![0.0; total_cells],
-            vec![0.0; total_cells],
-            vec![0.0; total_cells],
-        );
-        let mut slice = vec![0.0; n];
+        let (mut p, mut cv) = (vec![0.0; total_cells], vec![0.0; total_cells]);
+        let (mut slice, mut mixture) = (vec![0.0; n], vec![0.0; n]);
         for j in 0..self.joints {
             normalise(&mut p, fine.cell_values(self.marginal(j), &mut cv), &cv);
             out[j] = moments(&p, self.grid_of(0, j), cells);
             for k in 0..self.key_poses.saturating_sub(1) {
                 let gs = *self.grid_of(k, j);
-                next.fill(0.0);
+                mixture.fill(0.0);
+                // State mass whose slice carries no density: spread uniformly.
+                let mut uniform = 0.0;
                 for v in 0..gs.segments() {
                     let mv: f64 = p[v * cells..(v + 1) * cells].iter().sum();
                     if mv <= 0.0 {
@@ -336,17 +342,22 @@ impl SplineModel {
                     }
                     let q = gs.node(v) + 0.5 * gs.spacing();
                     gs.slice_2d(self.conditional(k, j), q, &mut slice);
-                    let tot = fine.cell_values(&slice, &mut cv);
+                    let tot = gs.integral_1d(&slice);
                     if tot > 0.0 && tot.is_finite() {
-                        for (o, &c) in next.iter_mut().zip(&cv) {
-                            *o += mv * c / tot;
+                        let r = mv / tot;
+                        for (o, &c) in mixture.iter_mut().zip(&slice) {
+                            *o += r * c;
                         }
                     } else {
-                        let each = mv / total_cells as f64;
-                        next.iter_mut().for_each(|o| *o += each);
+                        uniform += mv;
                     }
                 }
-                std::mem::swap(&mut p, &mut next);
+                let tot = fine.cell_values(&mixture, &mut cv);
+                normalise(&mut p, tot, &cv);
+                if uniform > 0.0 {
+                    let each = uniform / total_cells as f64;
+                    p.iter_mut().for_each(|o| *o = *o * (1.0 - uniform) + each);
+                }
                 out[(k + 1) * self.joints + j] = moments(&p, self.grid_of(k + 1, j), cells);
             }
         }
