@@ -82,7 +82,7 @@ pub const FINE_POINTS_PER_STEP: usize = 200;
 /// Default [`PlanConfig::coarse_stride`]: the plain-LIPM solve plans every 4th fine point.
 /// Its correction (16 mm on the default gait) is the largest and the least exact, and its
 /// trunk solves start cold, so it was a third of the planner's work; planned on every 4th
-/// point, with derivatives that match the fine grid's ([`coarse_derivatives`]) and the
+/// point, with derivatives that match the fine grid's (`coarse_derivatives`) and the
 /// correction interpolated linearly, the default gait's error after the two corrections is
 /// 0.33 mm (0.35 mm with every point) and one genome evaluation costs 21 % fewer
 /// instructions. Measured over the 3⁶ grid of the default ranges' ends and middles and
