@@ -21,7 +21,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use crate::model::{Axis, BipedModel, Side, GRAVITY, LEG_JOINTS, N_BODIES, N_JOINTS};
+use crate::model::{Axis, BipedModel, Body, Side, GRAVITY, LEG_JOINTS, N_BODIES, N_JOINTS};
 
 /// World pose of a sole centre on the floor (the foot is flat).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -582,6 +582,22 @@ pub fn accelerations(
     data.whole_com_acc = acc / model.total_mass;
 }
 
+/// Body `b`'s rate of angular momentum about its centre of mass: Euler's equation in body axes,
+/// `R (I α_b + ω_b × I ω_b)`, equal to the world-frame `I_w α + ω × I_w ω` with `I_w = R I Rᵀ`,
+/// without forming `I_w`.
+#[inline(always)]
+fn euler_moment(body: &Body, data: &BipedData, b: usize) -> Vector3<f64> {
+    let r = &data.rot[b];
+    let (w, a) = (r.tr_mul(&data.omega[b]), r.tr_mul(&data.alpha[b]));
+    // A diagonal inertia times a vector is the componentwise product: the full product's
+    // other terms are exact zeros, so the value is the same.
+    let (ia, iw) = match data.diagonal_inertia[b] {
+        Some(d) => (d.component_mul(&a), d.component_mul(&w)),
+        None => (body.inertia * a, body.inertia * w),
+    };
+    r * (ia + w.cross(&iw))
+}
+
 /// Newton–Euler wrench of each body and their total (after [`velocities`]): fills
 /// `body_force`, `body_moment`, `total_force`, `total_moment`.
 pub fn body_wrenches(model: &BipedModel, data: &mut BipedData) {
@@ -595,18 +611,8 @@ pub fn body_wrenches(model: &BipedModel, data: &mut BipedData) {
             data.origin_moment[b] = Vector3::zeros();
             continue;
         }
-        // Euler's equation in body axes, `R (I α_b + ω_b × I ω_b)`: equal to the world-frame
-        // `I_w α + ω × I_w ω` with `I_w = R I Rᵀ`, without forming `I_w`.
-        let r = &data.rot[b];
-        let (w, a) = (r.tr_mul(&data.omega[b]), r.tr_mul(&data.alpha[b]));
         let f = (data.com_acc[b] - g) * body.mass;
-        // A diagonal inertia times a vector is the componentwise product: the full product's
-        // other terms are exact zeros, so the value is the same.
-        let (ia, iw) = match data.diagonal_inertia[b] {
-            Some(d) => (d.component_mul(&a), d.component_mul(&w)),
-            None => (body.inertia * a, body.inertia * w),
-        };
-        let n = r * (ia + w.cross(&iw));
+        let n = euler_moment(body, data, b);
         data.body_force[b] = f;
         data.body_moment[b] = n;
         let about_origin = data.com[b].cross(&f) + n;
@@ -626,20 +632,30 @@ pub fn body_wrenches(model: &BipedModel, data: &mut BipedData) {
 ///
 /// Written to `data.zmp` (after [`body_wrenches`], whose `body_moment` it uses).
 pub fn zmp(model: &BipedModel, data: &mut BipedData) -> Vector2<f64> {
+    data.zmp = zmp_sums(model, data, |_, b| data.body_moment[b]);
+    data.zmp
+}
+
+/// The sums of (2)–(3) over the massive bodies, with body `b`'s `(I θ̈)_b` from `moment`.
+#[inline(always)]
+fn zmp_sums(
+    model: &BipedModel,
+    data: &BipedData,
+    moment: impl Fn(&Body, usize) -> Vector3<f64>,
+) -> Vector2<f64> {
     let (mut nx, mut ny, mut den) = (0.0, 0.0, 0.0);
     for (b, body) in model.bodies.iter().enumerate() {
         let m = body.mass;
         if m == 0.0 {
             continue;
         }
-        let (p, a, l) = (data.com[b], data.com_acc[b], data.body_moment[b]);
+        let (p, a, l) = (data.com[b], data.com_acc[b], moment(body, b));
         let mz = m * (a.z + GRAVITY);
         nx += mz * p.x - m * a.x * p.z - l.y;
         ny += mz * p.y - m * a.y * p.z + l.x;
         den += mz;
     }
-    data.zmp = Vector2::new(nx / den, ny / den);
-    data.zmp
+    Vector2::new(nx / den, ny / den)
 }
 
 /// Splits the total reaction between the feet (after [`zmp`]).
@@ -786,27 +802,8 @@ pub fn multibody_zmp(
 ) -> Vector2<f64> {
     forward_kinematics(model, data, q, root, root_pose);
     accelerations(model, data, qd, qdd, root);
-    let (mut nx, mut ny, mut den) = (0.0, 0.0, 0.0);
-    for (b, body) in model.bodies.iter().enumerate() {
-        let m = body.mass;
-        if m == 0.0 {
-            continue;
-        }
-        // `body_wrenches`' moment and `zmp`'s sums, operation for operation.
-        let r = &data.rot[b];
-        let (w, al) = (r.tr_mul(&data.omega[b]), r.tr_mul(&data.alpha[b]));
-        let (ia, iw) = match data.diagonal_inertia[b] {
-            Some(d) => (d.component_mul(&al), d.component_mul(&w)),
-            None => (body.inertia * al, body.inertia * w),
-        };
-        let l = r * (ia + w.cross(&iw));
-        let (p, a) = (data.com[b], data.com_acc[b]);
-        let mz = m * (a.z + GRAVITY);
-        nx += mz * p.x - m * a.x * p.z - l.y;
-        ny += mz * p.y - m * a.y * p.z + l.x;
-        den += mz;
-    }
-    data.zmp = Vector2::new(nx / den, ny / den);
+    // `body_wrenches`' moments, straight into `zmp`'s sums.
+    data.zmp = zmp_sums(model, data, |body, b| euler_moment(body, data, b));
     data.zmp
 }
 

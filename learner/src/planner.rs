@@ -636,12 +636,10 @@ pub(crate) fn trunk_for_com_warm(
     let mut p = trunk;
     // The iterate whose centre of mass was last computed: its legs are the returned angles.
     let mut last = trunk;
-    let mut reach = 0.0;
     // The previous iterate and its centre of mass, for the per-axis secant step.
     let mut prev: Option<(Vector3<f64>, Vector3<f64>)> = None;
     for _ in 0..30 {
-        let (sin_cos, r) = legs_ik_sin_cos(p, legs);
-        reach = r;
+        let (sin_cos, _) = legs_ik_sin_cos(p, legs);
         let com = whole_com_sc(model, data, &sin_cos, root, flat(root_sole));
         let err = target - com;
         last = p;
@@ -676,8 +674,9 @@ pub(crate) fn trunk_for_com_warm(
             break;
         }
     }
-    let (q, r) = legs_ik(last, legs);
-    (q, p, if last == p { r } else { reach })
+    // The reach of the returned angles (bit for bit the sine–cosine route's).
+    let (q, reach) = legs_ik(last, legs);
+    (q, p, reach)
 }
 
 /// Both legs' IK for an upright trunk whose origin (hip-line midpoint) is at `p`: the joint
