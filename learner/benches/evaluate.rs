@@ -1,7 +1,7 @@
-//! One full evaluation of the default model on the played curve: stride table (160 samples),
-//! the shared Catmull–Rom's q, q̇, q̈, inverse dynamics at the 80 samples of the step and forward
-//! kinematics at the 80 midpoints (the constraint grid), Υ over the paper's 20 poses and all
-//! constraint margins.
+//! One full evaluation of the default model on the played curve: stride table (480 samples at
+//! the default 240 per step), the shared Catmull–Rom's q, q̇, q̈, inverse dynamics at the 80
+//! points of the step's 10 ms grid and forward kinematics at the 80 midpoints (the constraint
+//! grid), Υ over the paper's 20 poses and all constraint margins.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use learner::model::BipedModel;
@@ -16,7 +16,7 @@ fn evaluate(c: &mut Criterion) {
         .map(|i| 0.01 * ((i * 7) % 5) as f64 - 0.02)
         .collect();
     c.bench_function(
-        "evaluate (nominal origin, played curve, 160-sample stride)",
+        "evaluate (nominal origin, played curve, 480-sample stride)",
         |b| {
             b.iter(|| {
                 ev.evaluate(black_box(&x), &mut out);
