@@ -401,10 +401,8 @@ impl GenomeSpace {
         }
     }
 
-    /// Plans genome `x`'s gait. Fails with the parameter held responsible: for an unreachable
-    /// gait, of the three settings that lengthen the legs' reach (CoM height, step period,
-    /// which sets the step length at a fixed speed, and foot spacing), the one pushed furthest
-    /// towards its high end; a too-short start/stop segment names the step period.
+    /// Plans genome `x`'s gait. Fails with the parameter held responsible
+    /// ([`GenomeSpace::culprit`]).
     pub fn plan(&self, x: &[f64]) -> Result<(BipedModel, NominalGait), GenomeError> {
         if x.len() != self.dimension() || x.iter().any(|v| !v.is_finite()) {
             return Err(GenomeError::BadVector {
@@ -417,7 +415,25 @@ impl GenomeSpace {
             });
         }
         let (model, cfg) = self.configure(x);
-        let parameter = |e: &PlanError| match e {
+        match plan_nominal(&model, &cfg) {
+            Ok(gait) => Ok((model, gait)),
+            Err(error) => Err(GenomeError::Plan {
+                parameter: self.culprit(x, &error),
+                error,
+            }),
+        }
+    }
+
+    /// The parameter of genome `x` held responsible for `error`, from planning its stride or
+    /// its start and stop half steps. Out of reach: of the settings that lengthen the legs'
+    /// reach (CoM height, step period, which sets the step length at a fixed speed, foot
+    /// spacing, and a free speed), the one pushed furthest towards its high end. A too-short
+    /// start/stop duration: of the two terms of the shortest half step (step period plus the
+    /// weight shift's LIPM time constant `√(z_c/g)`, [`crate::segments::shortest_half_step`]),
+    /// the gene whose term grew more from the robot file's own gait (step period or CoM
+    /// height).
+    pub fn culprit(&self, x: &[f64], error: &PlanError) -> &'static str {
+        match error {
             PlanError::Unreachable { .. } => {
                 let mut culprit = Gene::ComHeight;
                 for g in [Gene::StepPeriod, Gene::FootSpacing] {
@@ -431,14 +447,22 @@ impl GenomeSpace {
                 }
                 culprit.name()
             }
-            PlanError::SegmentTooShort { .. } => Gene::StepPeriod.name(),
-        };
-        match plan_nominal(&model, &cfg) {
-            Ok(gait) => Ok((model, gait)),
-            Err(error) => Err(GenomeError::Plan {
-                parameter: parameter(&error),
-                error,
-            }),
+            PlanError::SegmentTooShort { .. } => {
+                let (p, p0) = (self.physical(x), self.physical(&vec![0.0; x.len()]));
+                let samples = self.model.description.gait.samples_per_step as f64;
+                let needed = |period: f64, com: f64| {
+                    crate::segments::shortest_half_step(period, period / samples, com)
+                };
+                let by_period =
+                    needed(p.step_period, p.com_height) - needed(p0.step_period, p.com_height);
+                let by_com =
+                    needed(p.step_period, p.com_height) - needed(p.step_period, p0.com_height);
+                if by_com > by_period {
+                    Gene::ComHeight.name()
+                } else {
+                    Gene::StepPeriod.name()
+                }
+            }
         }
     }
 
@@ -610,6 +634,45 @@ mod tests {
             DEFAULT_RE_RANGES,
             vec![0.01; KEY_POSES * N_JOINTS],
         )
+    }
+
+    #[test]
+    fn a_too_short_half_step_names_the_gene_that_lengthened_it_more() {
+        // The shortest half step is the step period plus √(z_c/g): a longer period alone names
+        // the period, a higher centre of mass alone its height; together, the larger term.
+        let sp = space();
+        let error = PlanError::SegmentTooShort {
+            needed: 1.0,
+            found: 0.9,
+        };
+        let with = |period: f64, com: f64| {
+            let mut x = vec![0.0; sp.dimension()];
+            x[Gene::StepPeriod.index()] = period;
+            x[Gene::ComHeight.index()] = com;
+            sp.culprit(&x, &error)
+        };
+        assert_eq!(with(0.5, 0.0), "step_period");
+        assert_eq!(with(0.0, 0.5), "com_height");
+        // Both raised: the terms by hand from the genes' physical values.
+        let p0 = sp.physical(&vec![0.0; sp.dimension()]);
+        let lag = |z: f64| (z / crate::model::GRAVITY).sqrt();
+        for (period, com) in [(0.02, 1.0), (0.5, 0.5)] {
+            let mut x = vec![0.0; sp.dimension()];
+            x[Gene::StepPeriod.index()] = period;
+            x[Gene::ComHeight.index()] = com;
+            let p = sp.physical(&x);
+            let by_period = p.step_period - p0.step_period;
+            let by_com = lag(p.com_height) - lag(p0.com_height);
+            assert!(by_period > 0.0 && by_com > 0.0);
+            let expected = if by_com > by_period {
+                "com_height"
+            } else {
+                "step_period"
+            };
+            assert_eq!(with(period, com), expected, "{by_period} s vs {by_com} s");
+        }
+        assert_eq!(with(0.02, 1.0), "com_height");
+        assert_eq!(with(0.5, 0.5), "step_period");
     }
 
     #[test]

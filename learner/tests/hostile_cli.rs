@@ -330,6 +330,78 @@ fn report_reads_a_genome_tables_gait_from_its_run_report() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// The last resort of `learn`: when none of the best candidates gives a valid table and none of
+/// them moved toward the nominal gait (`TOWARD_NOMINAL`) does either, the nominal gait is
+/// written rather than nothing, and the run says why, naming the gene. Made to happen with a
+/// robot file whose start/stop half steps are 0.92 s long: enough for the nominal gait (step
+/// period 0.80 s plus √(0.14 m / g) = 0.12 s, 0.9195 s), too short for the learned gaits,
+/// which raise the centre of mass towards the top of its range (seed 1: 0.158 m and 0.804 s
+/// need 0.931 s) and keep it high even moved a quarter of the way back.
+#[test]
+fn a_run_whose_candidates_and_their_moves_give_no_valid_table_writes_the_nominal_gait() {
+    let d = std::env::temp_dir().join(format!("hostile-cli-nominal-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let r = robot(
+        &d,
+        "short_half_steps.toml",
+        "start_stop_duration = 1.2 ",
+        "start_stop_duration = 0.92 ",
+    );
+    let (code, err) = run(&["learn", "--robot", &r, "--quiet", "-o", "run"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("none of the 16 best candidates gives a valid table")
+            && err.contains("nor does any of them moved toward the nominal gait")
+            && err.contains("writing the nominal gait")
+            && err.contains("genome parameter `com_height`")
+            && err.contains("a half step needs at least"),
+        "{err}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("run/run_report.json")).unwrap()).unwrap();
+    let m = &report["margins"];
+    assert_eq!(m["no_valid_learned_table"], true);
+    assert_eq!(m["wrote_nominal"], true);
+    assert!(
+        m["moved_toward_nominal"].is_null(),
+        "{}",
+        m["moved_toward_nominal"]
+    );
+    let passed_over = m["passed_over"].as_array().unwrap();
+    assert_eq!(passed_over.len(), 16);
+    for p in passed_over {
+        let reason = p["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("gait.start_stop_duration is 0.92 s"),
+            "{reason}"
+        );
+    }
+    // The table is the robot file's own gait, whole walk included.
+    let bytes = std::fs::read(d.join("run/gait_table.postcard")).unwrap();
+    let t = shared::decode(&bytes).unwrap();
+    assert_eq!(t.provenance.algorithm, "nominal");
+    let written: Vec<f64> = serde_json::from_value(m["written_params"].clone()).unwrap();
+    assert!(written.iter().all(|&u| u == 0.0), "{written:?}");
+    let (code, err) = run(
+        &[
+            "report",
+            "--table",
+            "run/gait_table.postcard",
+            "--robot",
+            &r,
+            "--walk",
+            "--rate",
+            "100",
+            "--csv",
+            "walk.csv",
+        ],
+        &d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// A search can concentrate where the stride just plans and the start and stop half steps do
 /// not (the legs' reach, a hip pitch limit): with α = 0.5, seed 2 and 110 iterations, none of
 /// the 16 best candidates gives a valid table (the start or stop half step of the best needs

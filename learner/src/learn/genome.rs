@@ -8,7 +8,7 @@ use crate::evaluator::{Evaluator, Margins};
 use crate::genome::{Gene, GenomeProblem, GenomeSpace, Physical, KEY_POSES};
 use crate::model::{BipedModel, JOINT_NAMES, N_JOINTS};
 use crate::problem::{Evaluation, Problem};
-use crate::table::{Origin, TableWriter};
+use crate::table::{Origin, TableError, TableWriter};
 
 /// Best distinct candidates kept for the table (the first whose start and stop segments are
 /// valid is written).
@@ -190,8 +190,13 @@ pub fn genome_artifacts(
     let (_, cfg) = space.configure(x);
     let mut offsets = Vec::new();
     space.offsets(x, &mut offsets);
-    let mut writer = TableWriter::with_plan(model, &cfg, gait, Origin::Nominal)
-        .map_err(|e| format!("genome parameter `step_period`: {e}"))?;
+    let mut writer =
+        TableWriter::with_plan(model, &cfg, gait, Origin::Nominal).map_err(|e| match &e {
+            TableError::Plan(error) => {
+                format!("genome parameter `{}`: {e}", space.culprit(x, error))
+            }
+            _ => e.to_string(),
+        })?;
     let algorithm = if x.iter().all(|&u| u == 0.0) {
         "nominal"
     } else {
