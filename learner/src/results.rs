@@ -392,8 +392,11 @@ pub fn generate(
     let _ = writeln!(
         page,
         "\nT is the nominal gait's Υ: the first k at which an algorithm holds a feasible gait at least \
-         as good as the planned gait every algorithm starts from. All algorithms search the same box \
-         (EDA_S_Q's grid) with the same budget. Starting distributions differ by design: EDA_S_Q's \
+         as good as the planned gait every algorithm starts from. All algorithms have the same budget \
+         and the box ±N_w Δw / 2: the baselines clip their samples to it; EDA_S_Q's grid of N_w \
+         nodes, node ⌊N_w/2⌋ at the origin, spans −⌊N_w/2⌋ Δw … (N_w − 1 − ⌊N_w/2⌋) Δw, so for \
+         an even N_w the top interval of every coordinate is outside its reach (docs/eda_s_q.md, \
+         eleventh session). Starting distributions differ by design: EDA_S_Q's \
          random spline model is nearly flat over the grid, the Gaussian EDAs and CMA-ES start as \
          normals centred on the nominal gait (σ0 = 0.3 × the box half-width, docs/baselines.md), \
          random search is uniform. Υ(1) is the best of the first population; the minimum Υ is the \
