@@ -358,6 +358,9 @@ fn a_run_whose_candidates_and_their_moves_give_no_valid_table_writes_the_nominal
             && err.contains("a half step needs at least"),
         "{err}"
     );
+    // The nominal gait is what the simulator's comparisons are made against: no advice to
+    // simulate it.
+    assert!(!err.contains("not simulated"), "{err}");
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("run/run_report.json")).unwrap()).unwrap();
     let m = &report["margins"];
@@ -434,6 +437,12 @@ fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_
             && (err.contains("out of reach") || err.contains("is outside"))
             && err.contains("writing candidate 0 moved toward the nominal gait"),
         "this run no longer reproduces the case (see the doc comment): {err}"
+    );
+    // A learned table that no simulation chose comes with how to check it before flashing.
+    assert!(
+        err.contains("not simulated")
+            && err.contains("`learner simulate run/gait_table.postcard --trials 50`"),
+        "{err}"
     );
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("run/run_report.json")).unwrap()).unwrap();

@@ -64,6 +64,22 @@ pub fn run(args: &LearnArgs) -> ExitCode {
                     );
                 }
             }
+            // A lower Υ does not make a gait more robust (docs/simulator.md): a learned table
+            // that no simulation chose says how to check it before it goes on a robot.
+            if m["simulation"].is_null() && m["wrote_nominal"] == false {
+                if let Some(table) = out
+                    .written
+                    .iter()
+                    .find(|p| p.ends_with("gait_table.postcard"))
+                {
+                    eprintln!(
+                        "learner learn: not simulated; gaits of near-equal Υ walk differently \
+                         (docs/simulator.md): before flashing, check it with `learner simulate {} \
+                         --trials 50` or learn with `--robust 8` (feature `sim`)",
+                        table.display()
+                    );
+                }
+            }
             let paths: String = out
                 .written
                 .iter()
