@@ -65,8 +65,9 @@ pub fn run(args: &LearnArgs) -> ExitCode {
                 }
             }
             // A lower Υ does not make a gait more robust (docs/simulator.md): a learned table
-            // that no simulation chose says how to check it before it goes on a robot.
-            if m["simulation"].is_null() && m["wrote_nominal"] == false {
+            // that no randomised simulation chose (no `--robust`; a `sim` build walks only the
+            // nominal world then) says how to check it before it goes on a robot.
+            if config.robust == 0 && m["wrote_nominal"] == false {
                 if let Some(table) = out
                     .written
                     .iter()
