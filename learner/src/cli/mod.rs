@@ -225,3 +225,48 @@ pub fn run(cli: Cli) -> std::process::ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every subcommand's `--help` as a user reads it (clap renders the doc comments).
+    fn long_helps() -> Vec<(String, String)> {
+        let mut cli = Cli::command();
+        cli.build();
+        cli.get_subcommands_mut()
+            .map(|c| (c.get_name().to_owned(), c.render_long_help().to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn help_texts_carry_no_rustdoc_link_syntax() {
+        for (name, help) in long_helps() {
+            for line in help.lines() {
+                assert!(
+                    !line.contains("[`") && !line.contains("`]"),
+                    "`learner {name} --help` shows a rustdoc link: {line}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_report_help_states_the_row_limit_the_code_applies() {
+        let (_, help) = long_helps()
+            .into_iter()
+            .find(|(n, _)| n == "report")
+            .expect("report subcommand");
+        let rows = super::report::MAX_REPORT_ROWS.to_string();
+        // The help writes it with thousands separators.
+        let mut grouped = String::new();
+        for (i, c) in rows.chars().enumerate() {
+            if i > 0 && (rows.len() - i) % 3 == 0 {
+                grouped.push(',');
+            }
+            grouped.push(c);
+        }
+        assert!(help.contains(&format!("{grouped} rows")), "{help}");
+    }
+}

@@ -25,8 +25,8 @@ pub struct ReportArgs {
     #[arg(long)]
     pub table: Option<PathBuf>,
     /// Report rate (Hz); the table's samples when absent (required with --walk). At most
-    /// 1 MHz (the table's time unit is 1 µs) and [`MAX_REPORT_ROWS`] rows over the reported
-    /// time.
+    /// 1 MHz (the table's time unit is 1 µs) and 262,144 rows (`MAX_REPORT_ROWS`) over the
+    /// reported time.
     #[arg(long, allow_hyphen_values = true, required_if_eq("walk", "true"))]
     pub rate: Option<f64>,
     /// Report the whole walk of the --table file as the player plays it: start segment,

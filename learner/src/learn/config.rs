@@ -72,7 +72,7 @@ pub struct LearnConfig {
 #[serde(rename_all = "snake_case")]
 pub enum SearchSpace {
     /// The gait genome: the planner's physical parameters plus 30 sensitivity-scaled key-pose
-    /// offsets, every candidate planned then scored ([`crate::genome`]).
+    /// offsets, every candidate planned then scored (module `learner::genome`).
     #[default]
     Genome,
     /// The paper-literal space: 30 key-pose offsets from the origin gait.
