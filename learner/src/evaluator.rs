@@ -90,7 +90,8 @@ impl Margins {
         "friction",
     ];
 
-    fn unbounded() -> Self {
+    /// Every margin +∞ (nothing evaluated yet).
+    pub(crate) fn unbounded() -> Self {
         Self::from_values([f64::INFINITY; 9])
     }
 
@@ -109,7 +110,8 @@ impl Margins {
         ]
     }
 
-    fn from_values(v: [f64; 9]) -> Self {
+    /// The margins from an array in [`Margins::NAMES`] order.
+    pub(crate) fn from_values(v: [f64; 9]) -> Self {
         Self {
             swing_floor: v[0],
             swing_height: v[1],

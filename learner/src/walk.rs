@@ -365,6 +365,53 @@ pub fn walk_report(
     stand_s: f64,
     rate_hz: f64,
 ) -> Result<Report, WalkError> {
+    let mut report = Report {
+        columns: columns(),
+        rows: Vec::new(),
+        support: Vec::new(),
+    };
+    walk_instants(model, table, strides, stand_s, rate_hz, |i| {
+        report.support.push(match i.schedule.support {
+            Support::Double { .. } => "double",
+            Support::Single(side) => side.name(),
+        });
+        let mut row = vec![
+            i.t_us as f64 * 1e-6,
+            i.schedule.phase,
+            i.schedule.stance_at.0,
+            i.schedule.stance_at.1,
+            0.0,
+        ];
+        row.extend_from_slice(i.q);
+        row.extend_from_slice(i.qd);
+        row.extend_from_slice(i.qdd);
+        push_dynamics(&mut row, i.data, i.result);
+        report.rows.push(row);
+    })?;
+    Ok(report)
+}
+
+/// One evaluated instant of the walk, handed to [`walk_instants`]' visitor.
+struct WalkInstant<'r> {
+    t_us: u64,
+    part: Part,
+    schedule: &'r Schedule,
+    q: &'r [f64; N_JOINTS],
+    qd: &'r [f64; N_JOINTS],
+    qdd: &'r [f64; N_JOINTS],
+    data: &'r BipedData,
+    result: &'r SampleResult,
+}
+
+/// Evaluates the walk of [`walk_report`] at `t = i / rate_hz` and hands each instant to `visit`.
+fn walk_instants(
+    model: &BipedModel,
+    table: &GaitTable<'_>,
+    strides: u32,
+    stand_s: f64,
+    rate_hz: f64,
+    mut visit: impl FnMut(WalkInstant<'_>),
+) -> Result<(), WalkError> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(WalkError::Setting {
             name: "rate (Hz)",
@@ -398,11 +445,6 @@ pub fn walk_report(
     let end_us = walk.timeline().end_us().unwrap_or(0) as f64 + stand_s * 1e6;
     let rows = (end_us * 1e-6 * rate_hz + 1e-9).floor() as u64 + 1;
     let mut data = BipedData::new(model);
-    let mut report = Report {
-        columns: columns(),
-        rows: Vec::with_capacity(rows as usize),
-        support: Vec::with_capacity(rows as usize),
-    };
     for i in 0..rows {
         let t_us = (i as f64 * 1e6 / rate_hz).round() as u64;
         let (at, kin) = walk.at::<f64>(t_us);
@@ -411,24 +453,79 @@ pub fn walk_report(
         let qdd: [f64; N_JOINTS] = core::array::from_fn(|j| kin[j].ddq);
         let sch = schedule(&layout, walk.timeline(), &at);
         let r = instant(model, &mut data, &q, &qd, &qdd, &sch);
-        report.support.push(match sch.support {
-            Support::Double { .. } => "double",
-            Support::Single(side) => side.name(),
+        visit(WalkInstant {
+            t_us,
+            part: at.part,
+            schedule: &sch,
+            q: &q,
+            qd: &qd,
+            qdd: &qdd,
+            data: &data,
+            result: &r,
         });
-        let mut row = vec![
-            t_us as f64 * 1e-6,
-            sch.phase,
-            sch.stance_at.0,
-            sch.stance_at.1,
-            0.0,
-        ];
-        row.extend_from_slice(&q);
-        row.extend_from_slice(&qd);
-        row.extend_from_slice(&qdd);
-        push_dynamics(&mut row, &data, &r);
-        report.rows.push(row);
     }
-    Ok(report)
+    Ok(())
+}
+
+/// Rate (Hz) at which [`walk_margins`] checks a walk: the report's 1 kHz, ten instants a
+/// player tick.
+pub const WALK_CHECK_RATE_HZ: f64 = 1000.0;
+
+/// The smallest margin of every constraint over one part of the walk, and when it binds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartMargins {
+    /// `"start"`, `"stride"` or `"stop"`.
+    pub part: &'static str,
+    /// The smallest value of each margin over the part (NaN binds).
+    pub margins: Margins,
+    /// Time of each margin's smallest value from the first start sample (s), in
+    /// [`Margins::values`] order.
+    pub at: [f64; 9],
+}
+
+impl PartMargins {
+    /// The first constraint (in [`Margins::NAMES`] order) whose margin is negative or NaN:
+    /// its name, margin and time (s).
+    pub fn violated(&self) -> Option<(&'static str, f64, f64)> {
+        let v = self.margins.values();
+        (0..9)
+            .find(|&n| v[n].is_nan() || v[n] < 0.0 || (n == 7 && v[n] <= 0.0))
+            .map(|n| (Margins::NAMES[n], v[n], self.at[n]))
+    }
+}
+
+/// The evaluator's constraints over the walk the player plays from `table` — start, one
+/// stride, stop — at [`WALK_CHECK_RATE_HZ`]: the smallest margin of each, part by part. The
+/// evaluator checks the stride while learning; the half steps are planned after it
+/// ([`crate::segments`]) and blended into the learned stride, so this is where they are
+/// checked on their played curve.
+pub fn walk_margins(
+    model: &BipedModel,
+    table: &GaitTable<'_>,
+) -> Result<[PartMargins; 3], WalkError> {
+    let blank = |part| PartMargins {
+        part,
+        margins: Margins::unbounded(),
+        at: [0.0; 9],
+    };
+    let mut parts = [blank("start"), blank("stride"), blank("stop")];
+    walk_instants(model, table, 1, 0.0, WALK_CHECK_RATE_HZ, |i| {
+        let p = match i.part {
+            Part::Start => &mut parts[0],
+            Part::Stride(_) => &mut parts[1],
+            Part::Stop => &mut parts[2],
+            Part::Standing => return,
+        };
+        let (mut v, b) = (p.margins.values(), i.result.margins.values());
+        for n in 0..9 {
+            if (b[n] < v[n] || b[n].is_nan()) && !v[n].is_nan() {
+                v[n] = b[n];
+                p.at[n] = i.t_us as f64 * 1e-6;
+            }
+        }
+        p.margins = Margins::from_values(v);
+    })?;
+    Ok(parts)
 }
 
 impl From<TimelineError> for WalkError {
@@ -446,6 +543,69 @@ mod tests {
         let mut w = TableWriter::new(BipedModel::default_re(), Origin::Nominal).unwrap();
         let n = w.evaluator().layout().key_pose_count() * N_JOINTS;
         w.write(&vec![0.0; n], "nominal", 1).unwrap()
+    }
+
+    #[test]
+    fn the_walk_check_finds_a_half_step_that_breaks_a_constraint_and_says_when() {
+        let model = BipedModel::default_re();
+        let bytes = nominal_bytes();
+        let table = shared::decode(&bytes).unwrap();
+        let clean = walk_margins(&model, &table).unwrap();
+        assert_eq!(clean.map(|p| p.part), ["start", "stride", "stop"]);
+        for p in &clean {
+            assert_eq!(
+                p.violated(),
+                None,
+                "the nominal walk's {}: {:?}",
+                p.part,
+                p.margins
+            );
+        }
+        // The stride part agrees with the evaluator's own grid check of the stride to within
+        // what a 1 kHz grid adds between the evaluator's points (it can only find less slack).
+        let mut writer = TableWriter::new(model.clone(), Origin::Nominal).unwrap();
+        let n = writer.evaluator().layout().key_pose_count() * N_JOINTS;
+        writer.evaluator().run(&vec![0.0; n]);
+        let grid = writer.evaluator().margins().values();
+        for (k, (&walked, &gridded)) in clean[1].margins.values().iter().zip(&grid).enumerate() {
+            assert!(
+                walked <= gridded + 1e-9 && walked >= gridded - 0.05 * gridded.abs() - 1e-4,
+                "{}: walk {walked} against the evaluator's {gridded}",
+                Margins::NAMES[k]
+            );
+        }
+        // Straighten the left knee by up to 0.3 rad over the middle of the start segment (a
+        // smooth sin² bump, where the left foot swings forward): the swing foot goes into the
+        // floor there, in the start and nowhere else.
+        let start = table.start.unwrap();
+        let (m, knee) = (start.sample_count(), 2);
+        assert_eq!(crate::model::JOINT_NAMES[knee], "l_knee_pitch");
+        let (from, to) = (m * 2 / 5, m * 3 / 5);
+        let mut raw = start.samples.as_bytes().to_vec();
+        for k in from..=to {
+            let u = (k - from) as f64 / (to - from) as f64;
+            let bump = 0.3 * (core::f64::consts::PI * u).sin().powi(2);
+            let at = (k * N_JOINTS + knee) * 4;
+            let q = f32::from_le_bytes(raw[at..at + 4].try_into().unwrap());
+            raw[at..at + 4].copy_from_slice(&(q - bump as f32).to_le_bytes());
+        }
+        let mut tampered = table.clone();
+        tampered.start = Some(shared::Segment {
+            duration_us: start.duration_us,
+            samples: shared::SampleBlock::new(&raw, N_JOINTS).unwrap(),
+        });
+        let parts = walk_margins(&model, &tampered).unwrap();
+        let (name, value, t) = parts[0].violated().expect("the tampered start breaks");
+        let dt = start.sample_interval_s();
+        assert!(value < 0.0, "{name} {value}");
+        assert!(
+            (from as f64 * dt..=to as f64 * dt).contains(&t),
+            "{name} binds at {t} s, outside the bump ({} – {} s)",
+            from as f64 * dt,
+            to as f64 * dt
+        );
+        assert_eq!(parts[1], clean[1], "the stride is untouched");
+        assert_eq!(parts[2], clean[2], "the stop is untouched");
     }
 
     #[test]

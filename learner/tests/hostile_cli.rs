@@ -438,10 +438,18 @@ fn a_run_whose_best_candidates_give_no_valid_table_writes_the_best_moved_toward_
             && err.contains("writing candidate 0 moved toward the nominal gait"),
         "this run no longer reproduces the case (see the doc comment): {err}"
     );
-    // A learned table that no simulation chose comes with how to check it before flashing.
+    // A learned table that no simulation chose comes with how to check it before flashing,
+    // and with its whole walk's tightest margins (checked at 1 kHz before it was written).
     assert!(
         err.contains("not simulated")
             && err.contains("`learner simulate run/gait_table.postcard --trials 50`"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "the table's walk (start, stride, stop) on its played curve at 1000 Hz: \
+             smallest ZMP margin "
+        ),
         "{err}"
     );
     let report: serde_json::Value =

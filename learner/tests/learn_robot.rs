@@ -37,6 +37,16 @@ fn default_run_beats_the_nominal_gait_and_tables_are_deterministic() {
     assert!(change("mean_torque_sum") <= -0.10, "{m}");
     assert!(m["learned"]["feasible"].as_bool().unwrap());
     assert!(m["largest_table_difference"]["ticks"].as_f64().unwrap() > 1.0);
+    // The whole walk the player plays (start, stride, stop), checked at 1 kHz before the table
+    // was written: every constraint holds in every part, and each part reports all nine.
+    for part in ["start", "stride", "stop"] {
+        let margins = m["walk"][part]["margins"].as_object().expect(part);
+        assert_eq!(margins.len(), 9, "{part}: {margins:?}");
+        for (name, v) in margins {
+            let v = v.as_f64().unwrap();
+            assert!(v > 0.0, "the learned walk's {part}: {name} margin {v}");
+        }
+    }
     let table = std::fs::read(c.output.join(learn::TABLE_FILE)).unwrap();
     let decoded = shared::decode(&table).unwrap();
     assert_eq!(decoded.robot, "RE");

@@ -64,6 +64,27 @@ pub fn run(args: &LearnArgs) -> ExitCode {
                     );
                 }
             }
+            // The written table's whole walk, checked on its played curve (`walk::walk_margins`).
+            let walk = &m["walk"];
+            if walk.is_object() {
+                let tightest = |name: &str| {
+                    ["start", "stride", "stop"]
+                        .iter()
+                        .filter_map(|p| Some((walk[p]["margins"][name].as_f64()?, *p)))
+                        .min_by(|a, b| a.0.total_cmp(&b.0))
+                        .map_or_else(
+                            || "?".to_owned(),
+                            |(v, p)| format!("{:.2} mm ({p})", v * 1e3),
+                        )
+                };
+                eprintln!(
+                    "learner learn: the table's walk (start, stride, stop) on its played curve at \
+                     {} Hz: smallest ZMP margin {}, swing-foot floor margin {}",
+                    crate::walk::WALK_CHECK_RATE_HZ,
+                    tightest("zmp"),
+                    tightest("swing_floor")
+                );
+            }
             // A lower Υ does not make a gait more robust (docs/simulator.md): a learned table
             // that no randomised simulation chose (no `--robust`; a `sim` build walks only the
             // nominal world then) says how to check it before it goes on a robot.

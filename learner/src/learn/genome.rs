@@ -21,6 +21,7 @@ pub const GENOME_CANDIDATES: usize = 16;
 /// `nominal`.
 pub const GENOME_ALGORITHM: &str = "EDA_S_Q genome";
 
+use super::checks::{margins_json, walk_check};
 use super::{
     learn_choosing_among, Candidate, ConfigError, GaitArtifacts, LearnConfig, LearnError,
     LearnOutcome, RunControl, Speed,
@@ -170,15 +171,6 @@ fn physical_json(space: &GenomeSpace, x: &[f64], p: &Physical, d: &Physical) -> 
     m.into()
 }
 
-fn margins_json(m: &Margins) -> serde_json::Value {
-    Margins::NAMES
-        .iter()
-        .zip(m.values())
-        .map(|(k, v)| ((*k).to_owned(), json!(v)))
-        .collect::<serde_json::Map<_, _>>()
-        .into()
-}
-
 /// The table of genome `x` and the report's figures, or why it cannot be written.
 pub fn genome_artifacts(
     space: &GenomeSpace,
@@ -213,6 +205,17 @@ pub fn genome_artifacts(
             .map_or(("none", 0.0), |(n, v)| (*n, v));
         format!("{e} (its worst constraint: {worst}, margin {value:.3e})")
     })?;
+    // The half steps are planned for the table only (the search scores the stride): check
+    // the whole walk the player will play, start → stride → stop, on its played curve. A
+    // learned candidate that breaks a constraint there is passed over; the nominal gait (the
+    // last resort) is written anyway, with a warning.
+    let (walk_json, broken) = walk_check(ev.model(), &table)?;
+    if let Some(what) = broken {
+        if x.iter().any(|&u| u != 0.0) {
+            return Err(what);
+        }
+        eprintln!("learner learn: warning: the nominal gait: {what}");
+    }
     // With a free speed the learned gait's cost figures are per metre on the nominal speed's
     // scale (`GenomeSpace::per_metre`, what was searched); the nominal's factor is 1.
     let per_metre = space.per_metre(x);
@@ -226,6 +229,7 @@ pub fn genome_artifacts(
     let margins = json!({
         "space": "genome",
         "constraints": margins_json(&m),
+        "walk": walk_json,
         "origin": "genome plan",
         "origin_upsilon": before.upsilon,
         "origin_feasible": before.feasible,

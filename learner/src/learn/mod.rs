@@ -23,6 +23,7 @@
 //! accepts), nothing is written and the run ends with exit code 1 and the reason.
 
 mod args;
+mod checks;
 mod config;
 pub mod genome;
 mod robot;

@@ -7,19 +7,11 @@ use crate::problem::{Evaluation, Problem};
 use crate::setup::Origin;
 use crate::table::{TableError, TableWriter};
 
+use super::checks::{margins_json, walk_check};
 use super::{
     learn_choosing, Candidate, ConfigError, GaitArtifacts, LearnConfig, LearnError, LearnOutcome,
     RunControl, SearchSpace,
 };
-
-fn margins_json(m: &Margins) -> serde_json::Value {
-    Margins::NAMES
-        .iter()
-        .zip(m.values())
-        .map(|(k, v)| ((*k).to_owned(), serde_json::json!(v)))
-        .collect::<serde_json::Map<_, _>>()
-        .into()
-}
 
 /// Learns a gait for the robot of `config` (default: the paper's RE) with EDA_S_Q over
 /// `config.space` (the gait genome by default, [`super::genome::learn_genome`]; or the
@@ -92,10 +84,22 @@ pub fn learn_robot(config: &LearnConfig, control: &RunControl) -> Result<LearnOu
                 if origin_feasible { "feasible" } else { "infeasible" }
             )
                 })?;
+            // The paper-literal space keeps its choice; the half steps are checked and
+            // reported (the nominal origin's tables have them), a break is said on stderr.
+            let walk = if origin == Origin::Nominal {
+                let (walk, broken) = walk_check(writer.evaluator().model(), &table)?;
+                if let Some(what) = broken {
+                    eprintln!("learner learn: warning: the written table: {what}");
+                }
+                walk
+            } else {
+                serde_json::Value::Null
+            };
             Ok(GaitArtifacts {
                 table,
                 margins: serde_json::json!({
                     "constraints": margins,
+                    "walk": walk,
                     "space": "offsets",
                     "origin": config_origin_name(origin),
                     "origin_upsilon": origin_upsilon,
