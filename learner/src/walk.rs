@@ -20,6 +20,10 @@
 //! Positions are in one world frame for the whole walk: the first stride's frame (its left
 //! stance sole at `x = 0`), `x` forward. The `phase` column is the fraction of the current part
 //! (start, stride, stop) elapsed; 0 when standing.
+//!
+//! [`walk_margins`] folds the same instants into each part's smallest margins: `learn` checks
+//! every table it writes with it (the half steps are planned after the search, which scores
+//! the stride only).
 
 use nalgebra::{Vector2, Vector3};
 use shared::catmull_rom::Real;
