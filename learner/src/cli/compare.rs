@@ -60,8 +60,9 @@ pub struct CompareArgs {
     /// Seeds, iterations, threshold.
     #[command(flatten)]
     pub seeds: SeedArgs,
-    /// Output folder for table1.md, table1.csv, runs.csv and fig6_convergence.{svg,png}.
-    #[arg(long, short, default_value = "out/compare")]
+    /// Output folder for table1.md, table1.csv, runs.csv and fig6_convergence.{svg,png}
+    /// (`--output` too, as for `learn`).
+    #[arg(long, short, visible_alias = "output", default_value = "out/compare")]
     pub out: PathBuf,
     /// What every algorithm searches: the gait genome (default) or the paper's 30 offsets.
     #[arg(long, value_enum, default_value_t = SearchSpace::Genome)]

@@ -241,6 +241,20 @@ mod tests {
     }
 
     #[test]
+    fn compare_takes_the_output_folder_by_learns_flag_name_too() {
+        use clap::Parser;
+        for flag in ["--out", "--output", "-o"] {
+            let cli = Cli::try_parse_from(["learner", "compare", flag, "somewhere"]).unwrap();
+            match cli.command {
+                super::Command::Compare(a) => {
+                    assert_eq!(a.out, std::path::Path::new("somewhere"), "{flag}")
+                }
+                other => panic!("{flag}: parsed as {other:?}"),
+            }
+        }
+    }
+
+    #[test]
     fn help_texts_carry_no_rustdoc_link_syntax() {
         for (name, help) in long_helps() {
             for line in help.lines() {
