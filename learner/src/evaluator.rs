@@ -110,8 +110,31 @@ impl Margins {
         ]
     }
 
+    /// Each of `other`'s margins that is smaller than this one's (or NaN: a failed instant
+    /// always binds) replaces it, unless this one is NaN already, and `t` becomes that
+    /// margin's binding instant in `binding` ([`Margins::NAMES`] order).
+    #[inline]
+    pub(crate) fn take_smaller(&mut self, other: &Margins, binding: &mut [f64; 9], t: f64) {
+        let (a, b) = (self.values(), other.values());
+        let mut v = a;
+        for n in 0..9 {
+            if below(b[n], a[n]) && !a[n].is_nan() {
+                v[n] = b[n];
+                binding[n] = t;
+            }
+        }
+        *self = Self::from_values(v);
+    }
+
+    /// The first constraint, as an index in [`Margins::NAMES`] order, that these margins
+    /// break: a negative or NaN margin, or a vertical reaction that is not positive.
+    pub fn first_broken(&self) -> Option<usize> {
+        let v = self.values();
+        (0..9).find(|&n| v[n].is_nan() || v[n] < 0.0 || (n == 7 && v[n] <= 0.0))
+    }
+
     /// The margins from an array in [`Margins::NAMES`] order.
-    pub(crate) fn from_values(v: [f64; 9]) -> Self {
+    fn from_values(v: [f64; 9]) -> Self {
         Self {
             swing_floor: v[0],
             swing_height: v[1],
@@ -755,16 +778,7 @@ impl Evaluator {
                     stance,
                 )
             };
-            let (a, b) = (margins.values(), b.values());
-            let mut v = a;
-            for n in 0..9 {
-                // NaN (a failed instant) always binds.
-                if below(b[n], a[n]) && !a[n].is_nan() {
-                    v[n] = b[n];
-                    binding[n] = k_step * dt;
-                }
-            }
-            margins = Margins::from_values(v);
+            margins.take_smaller(&b, &mut binding, k_step * dt);
         }
         self.margins = margins;
         self.binding = binding;
@@ -775,9 +789,10 @@ impl Evaluator {
         };
     }
 
-    /// True when every margin is non-negative (and none is NaN).
+    /// True when every margin is non-negative (and none is NaN), the vertical reaction
+    /// positive: no constraint broken ([`Margins::first_broken`]).
     pub fn feasible_margins(m: &Margins) -> bool {
-        m.values().iter().all(|&v| v >= 0.0) && m.vertical_reaction > 0.0
+        m.first_broken().is_none()
     }
 }
 

@@ -488,12 +488,12 @@ pub struct PartMargins {
 }
 
 impl PartMargins {
-    /// The first constraint (in [`Margins::NAMES`] order) whose margin is negative or NaN:
+    /// The first constraint it breaks ([`Margins::first_broken`]):
     /// its name, margin and time (s).
     pub fn violated(&self) -> Option<(&'static str, f64, f64)> {
         let v = self.margins.values();
-        (0..9)
-            .find(|&n| v[n].is_nan() || v[n] < 0.0 || (n == 7 && v[n] <= 0.0))
+        self.margins
+            .first_broken()
             .map(|n| (Margins::NAMES[n], v[n], self.at[n]))
     }
 }
@@ -520,14 +520,8 @@ pub fn walk_margins(
             Part::Stop => &mut parts[2],
             Part::Standing => return,
         };
-        let (mut v, b) = (p.margins.values(), i.result.margins.values());
-        for n in 0..9 {
-            if (b[n] < v[n] || b[n].is_nan()) && !v[n].is_nan() {
-                v[n] = b[n];
-                p.at[n] = i.t_us as f64 * 1e-6;
-            }
-        }
-        p.margins = Margins::from_values(v);
+        p.margins
+            .take_smaller(&i.result.margins, &mut p.at, i.t_us as f64 * 1e-6);
     })?;
     Ok(parts)
 }
