@@ -124,7 +124,7 @@ pub struct GaitSettings {
     pub samples_per_step: usize,
     /// Gait-table samples per step, a multiple of `samples_per_step`; the stride table has twice
     /// as many. Dense enough that the played Catmull–Rom curve keeps the ZMP near the smooth
-    /// plan (docs/evaluator.md, "Table density").
+    /// plan (docs/evaluator.md, "Played curve and table density").
     #[serde(default = "default_table_samples_per_step")]
     pub table_samples_per_step: usize,
     /// 1-based sample numbers of the key poses within a step (paper: 1, 16, 18).
@@ -148,7 +148,7 @@ pub struct GaitSettings {
 }
 
 /// The default of [`GaitSettings::table_samples_per_step`], chosen by measurement
-/// (docs/evaluator.md, "Table density").
+/// (docs/evaluator.md, "Played curve and table density").
 pub const DEFAULT_TABLE_SAMPLES_PER_STEP: usize = 240;
 
 fn default_table_samples_per_step() -> usize {

@@ -96,12 +96,13 @@ fn table_density_sweep() {
 
 #[test]
 fn the_default_table_keeps_the_played_zmp_within_3_mm_of_the_plan_and_inside_the_feet() {
-    // docs/evaluator.md, "Table density" (issue 10): at the default density the played ZMP of
-    // the nominal gait, at 1 kHz, stays within 3 mm of the smooth plan's multibody ZMP and at
-    // least 20 mm inside the support polygon in single and double support. Catmull–Rom's
-    // second derivative is off by ±h·q⃛ at the ends of every interval (its third difference is
-    // three times the true jerk), so the deviation shrinks about like the sample spacing h:
-    // against the paper's 20 samples it must also fall at least by half.
+    // docs/evaluator.md, "Played curve and table density" (issue 10): at the default density
+    // the played ZMP of the nominal gait, at 1 kHz, stays within 3 mm of the smooth plan's
+    // multibody ZMP and at least 20 mm inside the support polygon in single and double
+    // support. Catmull–Rom's second derivative is off by ±h·q⃛ at the ends of every interval
+    // (its third difference is three times the true jerk), so the deviation shrinks about
+    // like the sample spacing h: against the paper's 20 samples it must also fall at least by
+    // half.
     let m = BipedModel::default_re()
         .description
         .gait
