@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# pinocchio, an independent rigid-body library, against the learner's reports (issue
+# [played-trajectory]: the report is "everything a rigid-body library needs"): installs the PyPI
+# package `pin` into a project-local, gitignored virtual environment (.venv-pin/; python3 with
+# venv from Debian when missing), then runs the otherwise ignored test
+# `pinocchio_recomputes_the_walk_and_stride_reports` with that interpreter: the default
+# `learner learn` table's whole walk and the nominal stride at 1 kHz, recomputed from the URDF
+# (tools/scripts/pinocchio_check.py). It fails, never skips, when the package cannot be
+# installed.
+#
+# Usage: bash .ci/checks/pinocchio.sh      (.ci/test-all.sh runs it; works from any directory)
+# Env:   PIN_VERSION (default 4.1.0)   the pin release installed
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+VERSION=${PIN_VERSION:-4.1.0}
+VENV=$PWD/.venv-pin
+
+if ! command -v python3 >/dev/null 2>&1 || ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends python3 python3-venv ca-certificates
+fi
+if ! "$VENV/bin/python" -c "import pinocchio, importlib.metadata as m; \
+    assert m.version('pin') == '$VERSION'" >/dev/null 2>&1; then
+  rm -rf "$VENV"
+  python3 -m venv "$VENV"
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "pin==$VERSION"
+fi
+echo "pin $VERSION in $VENV"
+REGAIT_PYTHON="$VENV/bin/python" cargo test --locked -q -p learner --test pinocchio -- \
+  --ignored --exact pinocchio_recomputes_the_walk_and_stride_reports --nocapture
