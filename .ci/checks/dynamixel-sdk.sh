@@ -14,17 +14,7 @@ cd "$(dirname "$0")/../.."
 VERSION=${DXL_SDK_VERSION:-4.1.0}
 VENV=$PWD/.venv-dxl
 
-if ! command -v python3 >/dev/null 2>&1 || ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq --no-install-recommends python3 python3-venv ca-certificates
-fi
-if ! "$VENV/bin/python" -c "import dynamixel_sdk, importlib.metadata as m; \
-    assert m.version('dynamixel-sdk') == '$VERSION'" >/dev/null 2>&1; then
-  rm -rf "$VENV"
-  python3 -m venv "$VENV"
-  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "dynamixel-sdk==$VERSION"
-fi
-echo "dynamixel-sdk $VERSION in $VENV"
+source .ci/lib/python-venv.sh
+python_venv "$VENV" dynamixel-sdk "$VERSION" dynamixel_sdk
 REGAIT_PYTHON="$VENV/bin/python" cargo test --locked -q -p tools --test servo_sim_cli -- \
   --ignored --exact dynamixel_sdk_talks_to_servo_sim --nocapture

@@ -15,17 +15,7 @@ cd "$(dirname "$0")/../.."
 VERSION=${PIN_VERSION:-4.1.0}
 VENV=$PWD/.venv-pin
 
-if ! command -v python3 >/dev/null 2>&1 || ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq --no-install-recommends python3 python3-venv ca-certificates
-fi
-if ! "$VENV/bin/python" -c "import pinocchio, importlib.metadata as m; \
-    assert m.version('pin') == '$VERSION'" >/dev/null 2>&1; then
-  rm -rf "$VENV"
-  python3 -m venv "$VENV"
-  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "pin==$VERSION"
-fi
-echo "pin $VERSION in $VENV"
+source .ci/lib/python-venv.sh
+python_venv "$VENV" pin "$VERSION" pinocchio
 REGAIT_PYTHON="$VENV/bin/python" cargo test --locked -q -p learner --test pinocchio -- \
   --ignored --exact pinocchio_recomputes_the_walk_and_stride_reports --nocapture
